@@ -51,11 +51,15 @@ tags:
   - name: fleet
     description: Risk ranking across all gyros.
 
+security:
+  - bearerKey: []
+
 paths:
   /healthz:
     get:
       tags: [ops]
       operationId: healthz
+      security: []
       summary: Liveness probe
       description: Answers as long as the process serves HTTP; touches no database.
       responses:
@@ -70,6 +74,7 @@ paths:
     get:
       tags: [ops]
       operationId: readyz
+      security: []
       summary: Readiness probe
       description: Ready when the database answers a trivial query.
       responses:
@@ -100,6 +105,10 @@ paths:
         `gyrocast_uploads_total`, `gyrocast_jobs_total` by outcome and the
         `gyrocast_job_duration_seconds` histogram (s).
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The metrics.
           content:
@@ -115,6 +124,7 @@ paths:
     get:
       tags: [ops]
       operationId: openapi
+      security: []
       summary: This document
       responses:
         '200':
@@ -131,6 +141,10 @@ paths:
       summary: Every gyro
       description: Every gyro that has been uploaded to, ordered by serial. Takes no query parameter.
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The gyros.
           content:
@@ -156,6 +170,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/Serial'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The gyro.
           content:
@@ -302,6 +320,10 @@ paths:
                 type: string
                 format: binary
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The same recording (or idempotency key) was stored before; nothing new was written.
           content:
@@ -365,6 +387,10 @@ paths:
             type: string
             format: date-time
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The history.
           content:
@@ -419,6 +445,10 @@ paths:
             minimum: 4
             maximum: 1000000
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The forecast.
           content:
@@ -465,6 +495,10 @@ paths:
           schema:
             type: string
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '202':
           description: The jobs are queued.
           headers:
@@ -496,6 +530,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RunId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The run.
           content:
@@ -518,6 +556,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RunId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: Deleted.
           content:
@@ -544,6 +586,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/RunId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The analysis.
           content:
@@ -594,6 +640,10 @@ paths:
             format: int64
             minimum: 1
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: One page of jobs.
           content:
@@ -615,6 +665,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/JobId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The job.
           content:
@@ -643,6 +697,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/JobId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The job after the request.
           content:
@@ -670,6 +728,10 @@ paths:
       parameters:
         - $ref: '#/components/parameters/BatchId'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The batch.
           content:
@@ -717,6 +779,10 @@ paths:
             type: number
         - $ref: '#/components/parameters/Model'
       responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
         '200':
           description: The ranking.
           content:
@@ -731,6 +797,18 @@ paths:
           $ref: '#/components/responses/Unavailable'
 
 components:
+  securitySchemes:
+    bearerKey:
+      type: http
+      scheme: bearer
+      description: |
+        An API key made with `gyrocast keys create --role read|write|admin`
+        and sent as `Authorization: Bearer gyc_<id>_<secret>`. Roles nest:
+        read may GET; write may also upload, cancel and reanalyze; admin may
+        also delete. Keys are required once any key exists (revoked ones
+        included), and always when the server listens beyond loopback;
+        `/healthz`, `/readyz` and `/openapi.yaml` are always open.
+
   parameters:
     Serial:
       name: serial
@@ -838,6 +916,23 @@ components:
         application/problem+json:
           schema:
             $ref: '#/components/schemas/ProblemInsufficientStorage'
+    Unauthorized:
+      description: No key, or a key that is malformed, unknown or revoked.
+      headers:
+        WWW-Authenticate:
+          description: '`Bearer realm="gyrocast"`'
+          schema:
+            type: string
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemUnauthorized'
+    Forbidden:
+      description: The key's role does not allow this request; `detail` names the role needed.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemForbidden'
     Internal:
       description: The server failed; the error was logged (no internals are shown).
       content:
@@ -918,6 +1013,18 @@ components:
         - properties:
             type: {const: /problems/insufficient-storage}
             status: {const: 507}
+    ProblemUnauthorized:
+      allOf:
+        - $ref: '#/components/schemas/Problem'
+        - properties:
+            type: {const: /problems/unauthorized}
+            status: {const: 401}
+    ProblemForbidden:
+      allOf:
+        - $ref: '#/components/schemas/Problem'
+        - properties:
+            type: {const: /problems/forbidden}
+            status: {const: 403}
     ProblemInternal:
       allOf:
         - $ref: '#/components/schemas/Problem'

@@ -25,6 +25,7 @@
 
 pub mod allan;
 pub mod analysis;
+pub mod auth;
 pub mod cli;
 pub mod fit;
 pub mod grey;

@@ -12,7 +12,7 @@ use thiserror::Error;
 use tokio::net::TcpListener;
 use tokio::sync::{Notify, watch};
 
-use crate::http::{self, AppState, Limits};
+use crate::http::{self, AppState, AuthPolicy, Limits};
 use crate::metrics::Metrics;
 use crate::storage::{Store, StoreError};
 use crate::worker::{self, WorkerConfig};
@@ -127,6 +127,16 @@ impl Application {
                     addr: config.addr.clone(),
                     source,
                 })?;
+        let beyond_loopback = listener
+            .local_addr()
+            .map(|a| !a.ip().is_loopback())
+            .unwrap_or(true);
+        if beyond_loopback && store.active_key_count().await? == 0 {
+            return Err(ServerError::Config(format!(
+                "refusing to listen on {} without an API key: anyone on the network could                  upload and delete. Make a key first (`gyrocast keys create --role admin --db {}`),                  or listen on 127.0.0.1",
+                config.addr, config.db
+            )));
+        }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers)
             .thread_name(|i| format!("gyrocast-analysis-{i}"))
@@ -141,6 +151,7 @@ impl Application {
             }),
             metrics: Arc::new(Metrics::default()),
             wake: Arc::new(Notify::new()),
+            auth: Arc::new(AuthPolicy::new(beyond_loopback)),
         };
         Ok(Application {
             listener,

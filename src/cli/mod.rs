@@ -6,6 +6,7 @@ mod backup;
 mod error;
 mod forecast;
 mod input;
+mod keys;
 mod serve;
 mod simulate;
 
@@ -38,6 +39,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Consistent online copy of the database (VACUUM INTO).
     Backup(backup::BackupArgs),
+    /// Create, list and revoke API keys.
+    Keys(keys::KeysArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -49,6 +52,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Forecast(args)) => forecast::run(&args),
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Backup(args)) => backup::run(&args),
+        Some(Command::Keys(args)) => keys::run(&args),
     }
 }
 

@@ -2,6 +2,7 @@
 //! RFC 9457 problems. Handlers are thin: they parse parameters, call the
 //! store or the pure library, and shape JSON.
 
+mod auth;
 mod batches;
 mod fleet;
 mod gyros;
@@ -22,6 +23,7 @@ use axum::routing::{get, post};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
+pub use auth::AuthPolicy;
 pub use state::{AppState, Limits};
 
 /// Every route as (method, OpenAPI path); `openapi.yaml` must list exactly
@@ -73,6 +75,10 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/fleet", get(fleet::fleet))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::require_key,
+        ))
         .with_state(state)
         .layer(axum::middleware::map_response(problem::problemize))
         .layer(

@@ -1,10 +1,12 @@
-//! What every handler shares: the store, the limits, the metrics and the
-//! bell that wakes idle workers when a job is queued.
+//! What every handler shares: the store, the limits, the metrics, the
+//! authentication policy and the bell that wakes idle workers when a job
+//! is queued.
 
 use std::sync::Arc;
 
 use tokio::sync::Notify;
 
+use super::auth::AuthPolicy;
 use crate::metrics::Metrics;
 use crate::storage::Store;
 
@@ -25,4 +27,5 @@ pub struct AppState {
     pub limits: Arc<Limits>,
     pub metrics: Arc<Metrics>,
     pub wake: Arc<Notify>,
+    pub auth: Arc<AuthPolicy>,
 }

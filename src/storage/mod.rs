@@ -1,5 +1,6 @@
 //! Durable state in one SQLite file: gyros, runs with their raw samples,
-//! the job queue, per-frame coefficients and cached forecasts.
+//! the job queue, per-frame coefficients, cached forecasts and the digests
+//! of API keys.
 //!
 //! [`Store`] is the only way the service touches the database. Every write
 //! that must be atomic (an upload and its job; a result and its job's
@@ -9,6 +10,7 @@
 mod forecasts;
 mod frames;
 mod jobs;
+mod keys;
 mod records;
 mod runs;
 mod samples;
@@ -24,6 +26,7 @@ use thiserror::Error;
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, JobParams};
+pub use keys::{KeyRecord, StoredKey};
 pub use records::{BatchRecord, GyroRecord, JobRecord, JobStatus, RunRecord};
 pub use runs::{NewRun, UploadOutcome};
 pub use samples::{decode_samples, encode_samples};

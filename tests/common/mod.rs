@@ -84,11 +84,27 @@ pub async fn spawn_app_in(dir: tempfile::TempDir, tweak: impl FnOnce(&mut ServeC
 
 /// Polls a job until it is final; returns its JSON.
 pub async fn wait_job(app: &TestApp, job_id: i64, timeout: Duration) -> serde_json::Value {
+    poll_job(app, job_id, timeout, None).await
+}
+
+/// [`wait_job`] on a server that requires keys.
+pub async fn wait_job_with_key(app: &TestApp, job_id: i64, key: &str) -> serde_json::Value {
+    poll_job(app, job_id, Duration::from_secs(60), Some(key)).await
+}
+
+async fn poll_job(
+    app: &TestApp,
+    job_id: i64,
+    timeout: Duration,
+    key: Option<&str>,
+) -> serde_json::Value {
     let deadline = tokio::time::Instant::now() + timeout;
     loop {
-        let job: serde_json::Value = app
-            .client
-            .get(app.url(&format!("/v1/jobs/{job_id}")))
+        let mut req = app.client.get(app.url(&format!("/v1/jobs/{job_id}")));
+        if let Some(key) = key {
+            req = req.bearer_auth(key);
+        }
+        let job: serde_json::Value = req
             .send()
             .await
             .expect("job request")

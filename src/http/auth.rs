@@ -1,0 +1,101 @@
+//! Bearer-key authentication and role checks, in front of every route.
+//! Keys are required once any key exists (revoked ones count, so revoking
+//! the last key does not open the server) and always when the server
+//! listens on a non-loopback address. `/healthz`, `/readyz` and the API
+//! description stay open.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use axum::extract::{Request, State};
+use axum::http::{HeaderValue, Method, header};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+
+use super::problem::ApiError;
+use super::state::AppState;
+use crate::auth::{PresentedKey, Role, required_role};
+
+/// When keys are required.
+#[derive(Debug, Default)]
+pub struct AuthPolicy {
+    /// Set when the server listens beyond loopback.
+    pub always: bool,
+    /// Latched once a key is seen to exist; keys are never deleted, so it
+    /// never needs to go back.
+    keys_exist: AtomicBool,
+}
+
+impl AuthPolicy {
+    pub fn new(always: bool) -> Self {
+        AuthPolicy {
+            always,
+            keys_exist: AtomicBool::new(false),
+        }
+    }
+}
+
+pub async fn require_key(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let Some(needed) = required_role(req.method(), req.uri().path()) else {
+        return next.run(req).await;
+    };
+    // Only the parts the check needs: a request body is not Sync, so the
+    // request itself cannot be held across an await.
+    let method = req.method().clone();
+    let path = req.uri().path().to_string();
+    let authorization = req.headers().get(header::AUTHORIZATION).cloned();
+    match check(&state, authorization, needed, &method, &path).await {
+        Ok(()) => next.run(req).await,
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn check(
+    state: &AppState,
+    authorization: Option<HeaderValue>,
+    needed: Role,
+    method: &Method,
+    path: &str,
+) -> Result<(), ApiError> {
+    let policy = &state.auth;
+    if !policy.always && !policy.keys_exist.load(Ordering::Relaxed) {
+        if state.store.key_count().await? == 0 {
+            return Ok(());
+        }
+        policy.keys_exist.store(true, Ordering::Relaxed);
+    }
+    let header = authorization.ok_or_else(|| {
+        ApiError::Unauthorized(
+            "this server requires an API key: send Authorization: Bearer <key> \
+                 (an operator makes one with `gyrocast keys create`)"
+                .into(),
+        )
+    })?;
+    let token = header
+        .to_str()
+        .ok()
+        .and_then(|h| {
+            let (scheme, token) = h.split_once(' ')?;
+            scheme.eq_ignore_ascii_case("bearer").then(|| token.trim())
+        })
+        .ok_or_else(|| {
+            ApiError::Unauthorized("the Authorization header must be `Bearer <key>`".into())
+        })?;
+    let presented = PresentedKey::parse(token)
+        .map_err(|e| ApiError::Unauthorized(format!("the bearer token is {e}")))?;
+    let stored = state
+        .store
+        .key(presented.id)
+        .await?
+        .filter(|k| presented.matches(&k.sha256))
+        .ok_or_else(|| ApiError::Unauthorized("the key is not known to this server".into()))?;
+    if stored.revoked {
+        return Err(ApiError::Unauthorized("the key was revoked".into()));
+    }
+    if !stored.role.allows(needed) {
+        return Err(ApiError::Forbidden(format!(
+            "this key has role {}; {} {} needs role {needed}",
+            stored.role, method, path
+        )));
+    }
+    Ok(())
+}
