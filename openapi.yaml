@@ -109,6 +109,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The metrics.
           content:
@@ -145,6 +147,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The gyros.
           content:
@@ -174,6 +178,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The gyro.
           content:
@@ -324,6 +330,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The same recording (or idempotency key) was stored before; nothing new was written.
           content:
@@ -391,6 +399,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The history.
           content:
@@ -449,6 +459,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The forecast.
           content:
@@ -499,6 +511,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '202':
           description: The jobs are queued.
           headers:
@@ -534,6 +548,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The run.
           content:
@@ -560,6 +576,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: Deleted.
           content:
@@ -590,6 +608,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The analysis.
           content:
@@ -644,6 +664,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: One page of jobs.
           content:
@@ -669,6 +691,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The job.
           content:
@@ -701,6 +725,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The job after the request.
           content:
@@ -732,6 +758,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The batch.
           content:
@@ -783,6 +811,8 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '403':
           $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
         '200':
           description: The ranking.
           content:
@@ -933,6 +963,12 @@ components:
         application/problem+json:
           schema:
             $ref: '#/components/schemas/ProblemForbidden'
+    RequestTimeout:
+      description: The request took longer than the server allows (30 s by default; uploads 600 s), or an upload's body paused longer than the idle limit (30 s); nothing was stored.
+      content:
+        application/problem+json:
+          schema:
+            $ref: '#/components/schemas/ProblemRequestTimeout'
     Internal:
       description: The server failed; the error was logged (no internals are shown).
       content:
@@ -1025,6 +1061,12 @@ components:
         - properties:
             type: {const: /problems/forbidden}
             status: {const: 403}
+    ProblemRequestTimeout:
+      allOf:
+        - $ref: '#/components/schemas/Problem'
+        - properties:
+            type: {const: /problems/request-timeout}
+            status: {const: 408}
     ProblemInternal:
       allOf:
         - $ref: '#/components/schemas/Problem'

@@ -33,6 +33,23 @@ pub struct ServeArgs {
     /// are queued or running.
     #[arg(long, env = "GYROCAST_MAX_QUEUE", default_value_t = 1000)]
     pub max_queue: i64,
+    /// Longest time a request (other than an upload) may take, s; 408 above.
+    #[arg(long, env = "GYROCAST_REQUEST_TIMEOUT_S", default_value_t = 30.0)]
+    pub request_timeout_s: f64,
+    /// Longest pause between two pieces of an upload's body, s; 408 above.
+    #[arg(long, env = "GYROCAST_BODY_IDLE_TIMEOUT_S", default_value_t = 30.0)]
+    pub body_idle_timeout_s: f64,
+    /// Connections open at once; more are closed at once.
+    #[arg(long, env = "GYROCAST_MAX_CONNECTIONS", default_value_t = 1024)]
+    pub max_connections: usize,
+    /// Cap on the database file, MiB: past it uploads get 507 and nothing
+    /// is stored, as on a full disk [default: no cap].
+    #[arg(long, env = "GYROCAST_MAX_DB_MIB")]
+    pub max_db_mib: Option<u64>,
+    /// On SIGTERM/SIGINT: how long running jobs and open requests get to
+    /// finish before jobs go back to the queue and connections close, s.
+    #[arg(long, env = "GYROCAST_SHUTDOWN_GRACE_S", default_value_t = 20.0)]
+    pub shutdown_grace_s: f64,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GYROCAST_LOG_JSON")]
     pub log_json: bool,
@@ -64,6 +81,22 @@ impl ServeArgs {
                 message: "must be at least 1".into(),
             });
         }
+        let seconds = |flag: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.1 {
+                Ok(Duration::from_secs_f64(v))
+            } else {
+                Err(CliError::Flag {
+                    flag,
+                    message: format!("must be at least 0.1 s, got {v}"),
+                })
+            }
+        };
+        if self.max_connections == 0 {
+            return Err(CliError::Flag {
+                flag: "max-connections",
+                message: "must be at least 1".into(),
+            });
+        }
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
             addr: self.addr.clone(),
@@ -73,7 +106,15 @@ impl ServeArgs {
             lease: Duration::from_secs_f64(self.lease_s),
             max_attempts: self.max_attempts,
             max_queue: self.max_queue,
-            shutdown_grace: defaults.shutdown_grace,
+            shutdown_grace: seconds("shutdown-grace-s", self.shutdown_grace_s)?,
+            request_timeout: seconds("request-timeout-s", self.request_timeout_s)?,
+            upload_timeout: defaults.upload_timeout,
+            body_idle_timeout: seconds("body-idle-timeout-s", self.body_idle_timeout_s)?,
+            connections: crate::server::ConnectionLimits {
+                max_connections: self.max_connections,
+                ..defaults.connections
+            },
+            max_db_bytes: self.max_db_mib.map(|m| m.saturating_mul(1024 * 1024)),
         })
     }
 }

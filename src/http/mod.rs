@@ -21,6 +21,7 @@ use axum::http::{HeaderName, StatusCode};
 use axum::response::Response;
 use axum::routing::{get, post};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::{RequestBodyTimeoutLayer, TimeoutLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
 pub use auth::AuthPolicy;
@@ -52,6 +53,18 @@ pub const ROUTES: &[(&str, &str)] = &[
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
 pub fn router(state: AppState) -> Router {
+    let limits = state.limits.clone();
+    // Uploads stream large bodies: they get a long overall deadline and a
+    // short one between body chunks (a stalled client); everything else
+    // gets the short request deadline.
+    let uploads = Router::new()
+        .route("/v1/gyros/{serial}/runs", post(uploads::upload))
+        .layer(DefaultBodyLimit::disable())
+        .layer(RequestBodyTimeoutLayer::new(limits.body_idle_timeout))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            limits.upload_timeout,
+        ));
     Router::new()
         .route("/healthz", get(ops::healthz))
         .route("/readyz", get(ops::readyz))
@@ -59,10 +72,6 @@ pub fn router(state: AppState) -> Router {
         .route("/openapi.yaml", get(ops::openapi))
         .route("/v1/gyros", get(gyros::list))
         .route("/v1/gyros/{serial}", get(gyros::get))
-        .route(
-            "/v1/gyros/{serial}/runs",
-            post(uploads::upload).layer(DefaultBodyLimit::disable()),
-        )
         .route("/v1/gyros/{serial}/coefficients", get(gyros::coefficients))
         .route("/v1/gyros/{serial}/forecast", get(gyros::forecast))
         .route("/v1/gyros/{serial}/reanalyze", post(gyros::reanalyze))
@@ -73,6 +82,11 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
         .route("/v1/batches/{id}", get(batches::get))
         .route("/v1/fleet", get(fleet::fleet))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            limits.request_timeout,
+        ))
+        .merge(uploads)
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(axum::middleware::from_fn_with_state(

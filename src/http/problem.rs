@@ -38,6 +38,8 @@ pub enum ApiError {
     InsufficientStorage,
     Unauthorized(String),
     Forbidden(String),
+    /// The request took too long, or its body stalled.
+    RequestTimeout(String),
     Internal,
 }
 
@@ -98,6 +100,12 @@ impl ApiError {
                 d.clone(),
             ),
             ApiError::Forbidden(d) => (StatusCode::FORBIDDEN, "forbidden", "Forbidden", d.clone()),
+            ApiError::RequestTimeout(d) => (
+                StatusCode::REQUEST_TIMEOUT,
+                "request-timeout",
+                "Request timeout",
+                d.clone(),
+            ),
             ApiError::Internal => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
@@ -152,6 +160,10 @@ pub async fn problemize(resp: Response) -> Response {
         StatusCode::BAD_REQUEST => ApiError::param("path", detail).into_response(),
         StatusCode::NOT_FOUND => ApiError::NotFound(detail).into_response(),
         StatusCode::UNPROCESSABLE_ENTITY => ApiError::BadData(detail).into_response(),
+        StatusCode::REQUEST_TIMEOUT => ApiError::RequestTimeout(
+            "the request took longer than the server's limit; retry, or send it faster".into(),
+        )
+        .into_response(),
         StatusCode::UNSUPPORTED_MEDIA_TYPE => {
             ApiError::UnsupportedMediaType(detail).into_response()
         }

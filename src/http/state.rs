@@ -19,6 +19,12 @@ pub struct Limits {
     pub max_attempts: i64,
     /// Uploads are refused (503) while this many jobs are queued or running.
     pub max_queue: i64,
+    /// Longest time any request but an upload may take (408 above).
+    pub request_timeout: std::time::Duration,
+    /// Longest time an upload may take in all (408 above).
+    pub upload_timeout: std::time::Duration,
+    /// Longest pause between two pieces of a request body (408 above).
+    pub body_idle_timeout: std::time::Duration,
 }
 
 #[derive(Clone)]

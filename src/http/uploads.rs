@@ -144,6 +144,21 @@ fn media_type(headers: &HeaderMap) -> Option<String> {
 /// the problem; draining a bounded amount lets them read it.
 const DRAIN_BYTES: u64 = 8 * 1024 * 1024;
 
+/// The answer to a body that failed while being read: 408 when the client
+/// paused longer than the idle limit, else a 422 naming what was read.
+fn body_error(context: &str, e: &(dyn std::error::Error + 'static)) -> ApiError {
+    let mut cause = Some(e);
+    while let Some(c) = cause {
+        if c.is::<tower_http::timeout::TimeoutError>() {
+            return ApiError::RequestTimeout(format!(
+                "the client paused sending the body for too long ({context}); nothing was stored"
+            ));
+        }
+        cause = c.source();
+    }
+    ApiError::BadData(format!("{context}: {e}"))
+}
+
 /// Reads and discards up to [`DRAIN_BYTES`] of a body.
 async fn drain(mut body: Body) {
     let mut seen = 0u64;
@@ -315,7 +330,7 @@ async fn upload_batch(
         let field = multipart
             .next_field()
             .await
-            .map_err(|e| ApiError::BadData(format!("multipart body: {}", e.body_text())))?;
+            .map_err(|e| body_error("multipart body", &e))?;
         let Some(mut field) = field else { break };
         index += 1;
         let media = field
@@ -358,12 +373,7 @@ async fn upload_batch(
                 }
                 Ok(None) => break,
                 Err(e) => {
-                    let _ = tx
-                        .send(Err(ApiError::BadData(format!(
-                            "multipart body: {}",
-                            e.body_text()
-                        ))))
-                        .await;
+                    let _ = tx.send(Err(body_error("multipart body", &e))).await;
                     break;
                 }
             }
@@ -478,11 +488,7 @@ fn body_chunks(body: Body, limit: u64) -> mpsc::Receiver<Result<Bytes, ApiError>
             match body.frame().await {
                 None => break,
                 Some(Err(e)) => {
-                    let _ = tx
-                        .send(Err(ApiError::BadData(format!(
-                            "reading the body failed: {e}"
-                        ))))
-                        .await;
+                    let _ = tx.send(Err(body_error("reading the body", &e))).await;
                     break;
                 }
                 Some(Ok(frame)) => {

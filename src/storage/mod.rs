@@ -78,12 +78,26 @@ impl Store {
     /// `sqlite://gyrocast.db`, in WAL mode with full fsync and a busy
     /// timeout, and applies `migrations/`.
     pub async fn open(url: &str) -> Result<Self, StoreError> {
-        let options = SqliteConnectOptions::from_str(url)?
+        Self::open_capped(url, None).await
+    }
+
+    /// [`Store::open`], with the database capped at about `max_bytes`:
+    /// past it SQLite answers "database or disk is full" exactly as on a
+    /// full disk, and the write's transaction rolls back.
+    pub async fn open_capped(url: &str, max_bytes: Option<u64>) -> Result<Self, StoreError> {
+        let mut options = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Full)
             .busy_timeout(Duration::from_secs(10))
             .foreign_keys(true);
+        if let Some(bytes) = max_bytes {
+            // max_page_count is per connection, so every pooled one gets it.
+            let pages = (bytes / 4096).max(1);
+            options = options
+                .pragma("page_size", "4096")
+                .pragma("max_page_count", pages.to_string());
+        }
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .connect_with(options)

@@ -171,6 +171,25 @@ impl ServerProcess {
         ServerProcess { child, base }
     }
 
+    /// SIGTERM: the graceful stop a service manager sends.
+    pub fn sigterm(&self) {
+        // SAFETY: kill(2) with our own child's pid; no memory is touched.
+        let rc = unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        assert_eq!(rc, 0, "SIGTERM could not be sent");
+    }
+
+    /// Waits up to `limit` for the process to end.
+    pub fn wait_exit(&mut self, limit: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = std::time::Instant::now() + limit;
+        while std::time::Instant::now() < deadline {
+            if let Some(status) = self.child.try_wait().expect("try_wait") {
+                return Some(status);
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        None
+    }
+
     /// SIGKILL: no cleanup of any kind.
     pub fn kill9(mut self) {
         let _ = self.child.kill();

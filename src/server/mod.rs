@@ -3,6 +3,8 @@
 //! bind the listener (port 0 for tests), then serve HTTP and run the
 //! workers side by side until shutdown, draining within a bounded time.
 
+mod connections;
+
 use std::fs::File;
 use std::net::SocketAddr;
 use std::sync::Arc;
@@ -17,6 +19,8 @@ use crate::metrics::Metrics;
 use crate::storage::{Store, StoreError};
 use crate::worker::{self, WorkerConfig};
 
+pub use connections::ConnectionLimits;
+
 /// Everything `gyrocast serve` can be told.
 #[derive(Debug, Clone)]
 pub struct ServeConfig {
@@ -30,8 +34,19 @@ pub struct ServeConfig {
     pub max_attempts: i64,
     /// Uploads get 503 while this many jobs are queued or running.
     pub max_queue: i64,
-    /// How long shutdown waits for running jobs before handing them back.
+    /// How long shutdown waits for running jobs and open requests before
+    /// handing the jobs back and closing the connections.
     pub shutdown_grace: Duration,
+    /// Longest time any request but an upload may take (408 above).
+    pub request_timeout: Duration,
+    /// Longest time an upload may take in all.
+    pub upload_timeout: Duration,
+    /// Longest pause between two pieces of a request body (408 above).
+    pub body_idle_timeout: Duration,
+    pub connections: ConnectionLimits,
+    /// Cap on the database size, bytes (writes past it fail as on a full
+    /// disk).
+    pub max_db_bytes: Option<u64>,
 }
 
 impl Default for ServeConfig {
@@ -45,6 +60,11 @@ impl Default for ServeConfig {
             max_attempts: 3,
             max_queue: 1000,
             shutdown_grace: Duration::from_secs(20),
+            request_timeout: Duration::from_secs(30),
+            upload_timeout: Duration::from_secs(600),
+            body_idle_timeout: Duration::from_secs(30),
+            connections: ConnectionLimits::default(),
+            max_db_bytes: None,
         }
     }
 }
@@ -69,8 +89,6 @@ pub enum ServerError {
     Locked { path: String },
     #[error("cannot start the analysis thread pool: {0}")]
     Pool(String),
-    #[error("server: {0}")]
-    Serve(std::io::Error),
     #[error("configuration: {0}")]
     Config(String),
 }
@@ -82,6 +100,7 @@ pub struct Application {
     pool: Arc<rayon::ThreadPool>,
     worker: WorkerConfig,
     grace: Duration,
+    connections: ConnectionLimits,
     _lock: Option<File>,
 }
 
@@ -113,7 +132,7 @@ impl Application {
             Some(path) => Some(take_lock(&path)?),
             None => None,
         };
-        let store = Store::open(&config.db).await?;
+        let store = Store::open_capped(&config.db, config.max_db_bytes).await?;
         // Holding the lock, no other worker can be alive: whatever was
         // running was cut short by a crash and can be retried at once.
         let recovered = store.recover_orphans(10).await?;
@@ -140,6 +159,7 @@ impl Application {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers)
             .thread_name(|i| format!("gyrocast-analysis-{i}"))
+            .start_handler(|_| lower_thread_priority())
             .build()
             .map_err(|e| ServerError::Pool(e.to_string()))?;
         let state = AppState {
@@ -148,6 +168,9 @@ impl Application {
                 max_body_bytes: config.max_body_bytes,
                 max_attempts: config.max_attempts,
                 max_queue: config.max_queue,
+                request_timeout: config.request_timeout,
+                upload_timeout: config.upload_timeout,
+                body_idle_timeout: config.body_idle_timeout,
             }),
             metrics: Arc::new(Metrics::default()),
             wake: Arc::new(Notify::new()),
@@ -163,6 +186,7 @@ impl Application {
                 owner: owner_name(),
             },
             grace: config.shutdown_grace,
+            connections: config.connections,
             _lock: lock,
         })
     }
@@ -193,10 +217,13 @@ impl Application {
         ));
         let store = self.state.store.clone();
         let app = http::router(self.state);
-        let mut http_stop = stop_rx.clone();
-        let serve = axum::serve(self.listener, app).with_graceful_shutdown(async move {
-            let _ = http_stop.wait_for(|s| *s).await;
-        });
+        let serve = connections::serve(
+            self.listener,
+            app,
+            self.connections,
+            stop_rx.clone(),
+            self.grace,
+        );
         tokio::spawn(async move {
             shutdown.await;
             tracing::info!(
@@ -204,10 +231,24 @@ impl Application {
             );
             let _ = stop_tx.send(true);
         });
-        let served = serve.await.map_err(ServerError::Serve);
+        serve.await;
         let _ = workers.await;
         store.close().await;
-        served
+        Ok(())
+    }
+}
+
+/// Analysis threads run at a lower CPU priority (nice 10) than the HTTP
+/// threads, so a GET is answered promptly while every core analyses.
+fn lower_thread_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: gettid and setpriority take no pointers; on Linux the nice
+    // value belongs to the thread, so only this analysis thread changes.
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        if libc::setpriority(libc::PRIO_PROCESS, tid, 10) != 0 {
+            tracing::debug!("could not lower the analysis thread's priority");
+        }
     }
 }
 
