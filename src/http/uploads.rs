@@ -242,6 +242,13 @@ pub async fn upload(
             return Err(e);
         }
     };
+    if state.store.is_read_only() {
+        drain(body).await;
+        return Err(ApiError::Unavailable {
+            detail: "the database is open read-only; nothing was stored".into(),
+            retry_after_s: 300,
+        });
+    }
     // Backpressure: nothing is read or stored while the queue is full.
     let depth = state.store.queue_depth().await?;
     if depth >= state.limits.max_queue {

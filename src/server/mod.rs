@@ -93,6 +93,12 @@ pub enum ServerError {
     Config(String),
 }
 
+/// A job whose run was cut short by the death of the whole process this
+/// many times fails instead of being retried again: it may be what kills
+/// the process. Killing gyrocast from outside (deploys, OOM kills of other
+/// processes, tests) also counts, so the bound is generous.
+const MAX_INTERRUPTIONS: i64 = 50;
+
 /// A built, bound, not yet running service.
 pub struct Application {
     listener: TcpListener,
@@ -135,9 +141,13 @@ impl Application {
         let store = Store::open_capped(&config.db, config.max_db_bytes).await?;
         // Holding the lock, no other worker can be alive: whatever was
         // running was cut short by a crash and can be retried at once.
-        let recovered = store.recover_orphans(10).await?;
-        if recovered > 0 {
-            tracing::info!(jobs = recovered, "recovered jobs interrupted by a crash");
+        if store.is_read_only() {
+            tracing::warn!("the database is read-only: reads work, uploads and jobs answer 503");
+        } else {
+            let recovered = store.recover_orphans(MAX_INTERRUPTIONS).await?;
+            if recovered > 0 {
+                tracing::info!(jobs = recovered, "recovered jobs interrupted by a crash");
+            }
         }
         let listener =
             TcpListener::bind(&config.addr)
@@ -206,15 +216,18 @@ impl Application {
         F: std::future::Future<Output = ()> + Send + 'static,
     {
         let (stop_tx, stop_rx) = watch::channel(false);
-        let workers = tokio::spawn(worker::run_workers(
-            self.state.store.clone(),
-            self.pool.clone(),
-            self.worker.clone(),
-            self.state.wake.clone(),
-            self.state.metrics.clone(),
-            stop_rx.clone(),
-            self.grace,
-        ));
+        // A read-only database cannot take results: no workers then.
+        let workers = (!self.state.store.is_read_only()).then(|| {
+            tokio::spawn(worker::run_workers(
+                self.state.store.clone(),
+                self.pool.clone(),
+                self.worker.clone(),
+                self.state.wake.clone(),
+                self.state.metrics.clone(),
+                stop_rx.clone(),
+                self.grace,
+            ))
+        });
         let store = self.state.store.clone();
         let app = http::router(self.state);
         let serve = connections::serve(
@@ -232,7 +245,9 @@ impl Application {
             let _ = stop_tx.send(true);
         });
         serve.await;
-        let _ = workers.await;
+        if let Some(workers) = workers {
+            let _ = workers.await;
+        }
         store.close().await;
         Ok(())
     }

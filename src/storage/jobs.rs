@@ -266,6 +266,21 @@ impl Store {
         Ok(())
     }
 
+    /// Puts a running job back in the queue and returns its attempt: the
+    /// database, not the job, failed (full disk, read-only file).
+    pub async fn defer(&self, job_id: i64, owner: &str) -> Result<(), StoreError> {
+        sqlx::query(
+            "UPDATE jobs SET status = 'queued', attempts = MAX(attempts - 1, 0), \
+             lease_owner = NULL, lease_until_us = NULL, progress = 0 \
+             WHERE id = ?1 AND status = 'running' AND lease_owner = ?2",
+        )
+        .bind(job_id)
+        .bind(owner)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
     /// Returns jobs whose lease ran out (their worker died) to the queue,
     /// or fails them when they have used every attempt. Returns how many.
     pub async fn requeue_expired(&self) -> Result<u64, StoreError> {

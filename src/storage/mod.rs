@@ -63,6 +63,13 @@ impl StoreError {
 #[derive(Debug, Clone)]
 pub struct Store {
     pool: SqlitePool,
+    read_only: bool,
+}
+
+/// True when a SQLite URL asks for read-only access (`?mode=ro`).
+pub fn is_read_only_url(url: &str) -> bool {
+    url.split_once('?')
+        .is_some_and(|(_, query)| query.split('&').any(|kv| kv == "mode=ro"))
 }
 
 /// Microseconds since the Unix epoch, the time unit of every column.
@@ -85,6 +92,9 @@ impl Store {
     /// past it SQLite answers "database or disk is full" exactly as on a
     /// full disk, and the write's transaction rolls back.
     pub async fn open_capped(url: &str, max_bytes: Option<u64>) -> Result<Self, StoreError> {
+        if is_read_only_url(url) {
+            return Self::open_read_only(url).await;
+        }
         let mut options = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
@@ -103,7 +113,46 @@ impl Store {
             .connect_with(options)
             .await?;
         sqlx::migrate!("./migrations").run(&pool).await?;
-        Ok(Store { pool })
+        Ok(Store {
+            pool,
+            read_only: false,
+        })
+    }
+
+    /// A database opened with `?mode=ro` (a backup being browsed, a
+    /// read-only mount): every read works, every write fails with
+    /// SQLite's read-only error. Its schema must be current, since
+    /// migrating would write.
+    async fn open_read_only(url: &str) -> Result<Self, StoreError> {
+        let options = SqliteConnectOptions::from_str(url)?
+            .read_only(true)
+            .busy_timeout(Duration::from_secs(10));
+        let pool = SqlitePoolOptions::new()
+            .max_connections(8)
+            .connect_with(options)
+            .await?;
+        let migrator = sqlx::migrate!("./migrations");
+        let latest = migrator.iter().map(|m| m.version).max().unwrap_or(0);
+        let applied: Option<i64> =
+            sqlx::query_scalar("SELECT MAX(version) FROM _sqlx_migrations WHERE success")
+                .fetch_one(&pool)
+                .await
+                .unwrap_or(None);
+        if applied != Some(latest) {
+            return Err(StoreError::Corrupt(format!(
+                "the read-only database has schema version {applied:?}, this gyrocast needs \
+                 {latest}: open it read-write once to migrate it"
+            )));
+        }
+        Ok(Store {
+            pool,
+            read_only: true,
+        })
+    }
+
+    /// True for a database opened with `?mode=ro`.
+    pub fn is_read_only(&self) -> bool {
+        self.read_only
     }
 
     pub fn pool(&self) -> &SqlitePool {

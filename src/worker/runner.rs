@@ -53,14 +53,22 @@ pub async fn run_workers(
                 if *stop.borrow() {
                     break;
                 }
-                match ctx.next().await {
-                    Ok(true) => continue,
-                    Ok(false) => {}
-                    Err(e) => tracing::warn!(error = %e, "worker could not claim a job"),
-                }
+                let pause = match ctx.next().await {
+                    Ok(Turn::Worked) => continue,
+                    Ok(Turn::Idle) => Duration::from_millis(500),
+                    Ok(Turn::StorageDown) => STORAGE_BACKOFF,
+                    Err(e) => {
+                        tracing::warn!(error = %e, "worker could not claim a job");
+                        if e.is_storage_unavailable() {
+                            STORAGE_BACKOFF
+                        } else {
+                            Duration::from_millis(500)
+                        }
+                    }
+                };
                 tokio::select! {
-                    _ = wake.notified() => {}
-                    _ = tokio::time::sleep(Duration::from_millis(500)) => {}
+                    _ = wake.notified(), if pause < STORAGE_BACKOFF => {}
+                    _ = tokio::time::sleep(pause) => {}
                     _ = stop.changed() => {}
                 }
             }
@@ -102,6 +110,19 @@ async fn futures_join(handles: Vec<tokio::task::JoinHandle<()>>) {
     }
 }
 
+/// How long a worker waits after the database refused a write (full disk,
+/// read-only) before it claims again.
+const STORAGE_BACKOFF: Duration = Duration::from_secs(10);
+
+/// What one turn of a worker's loop did.
+enum Turn {
+    Worked,
+    Idle,
+    /// The database could not take the result; the job went back to the
+    /// queue with its attempt returned.
+    StorageDown,
+}
+
 struct Ctx {
     store: Store,
     pool: Arc<rayon::ThreadPool>,
@@ -118,11 +139,11 @@ enum Failure {
 }
 
 impl Ctx {
-    /// Claims and runs one job; `false` when the queue was empty.
-    async fn next(&self) -> Result<bool, StoreError> {
+    /// Claims and runs one job.
+    async fn next(&self) -> Result<Turn, StoreError> {
         let lease_until = now_us() + self.config.lease.as_micros() as i64;
         let Some(job) = self.store.claim(&self.config.owner, lease_until).await? else {
-            return Ok(false);
+            return Ok(Turn::Idle);
         };
         let started = Instant::now();
         tracing::info!(
@@ -154,6 +175,12 @@ impl Ctx {
                     .fail(job.id, &self.config.owner, &error.to_string(), false)
                     .await?;
             }
+            Err(Failure::Transient(e)) if e.is_storage_unavailable() => {
+                // Not the job's fault: give the attempt back and wait.
+                tracing::warn!(job = job.id, error = %e, "the database refused the result; the job goes back to the queue");
+                self.store.defer(job.id, &self.config.owner).await?;
+                return Ok(Turn::StorageDown);
+            }
             Err(Failure::Transient(e)) => {
                 tracing::warn!(job = job.id, error = %e, "job attempt failed; will retry");
                 let error =
@@ -163,7 +190,7 @@ impl Ctx {
                     .await?;
             }
         }
-        Ok(true)
+        Ok(Turn::Worked)
     }
 
     async fn execute(&self, job: &ClaimedJob) -> Result<bool, Failure> {
