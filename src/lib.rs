@@ -22,9 +22,13 @@
 //!   results; [`http`] serves the v1 JSON API; [`server`] starts and stops
 //!   them; [`metrics`] counts what `/metrics` reports;
 //! - [`cli`] is the `gyrocast` command line.
+//!
+//! [`chart`] renders the Allan, per-frame and forecast charts as SVG
+//! strings; it is pure like the analysis modules.
 
 pub mod allan;
 pub mod analysis;
+pub mod chart;
 pub mod cli;
 pub mod fit;
 pub mod grey;

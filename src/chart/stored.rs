@@ -1,0 +1,266 @@
+//! Chart inputs read from the stored analysis JSON: the document that
+//! `gyrocast analyze` prints and `GET /v1/runs/{id}/analysis` serves
+//! ([`crate::analysis::AnalysisReport`]). Only the fields the charts need
+//! are read; a JSON `null` where a number belongs (how serde_json writes a
+//! non-finite float) becomes NaN, which the charts skip.
+
+use serde::Deserialize;
+
+use super::allan::AllanChart;
+use super::series::{SeriesChart, SeriesLine};
+use crate::fit::{Coefficients, Term};
+
+/// Why chart inputs could not be read from an analysis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StoredChartError {
+    /// The text is not an analysis document.
+    #[error("analysis JSON: {0}")]
+    Json(String),
+    /// The analysis has no axis of that name.
+    #[error("no axis {axis:?} in the analysis (axes: {available})")]
+    UnknownAxis { axis: String, available: String },
+    /// The analysis has no axes at all.
+    #[error("the analysis has no axes")]
+    NoAxes,
+}
+
+#[derive(Deserialize)]
+struct Report {
+    axes: Vec<Axis>,
+}
+
+#[derive(Deserialize)]
+struct Axis {
+    name: String,
+    allan: Curve,
+    coefficients: Option<Coefs>,
+    #[serde(default)]
+    frames: Vec<Frame>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(default)]
+struct Curve {
+    tau_s: Vec<Option<f64>>,
+    adev: Vec<Option<f64>>,
+    adev_lo: Vec<Option<f64>>,
+    adev_hi: Vec<Option<f64>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(default)]
+struct Coefs {
+    #[serde(rename = "Q")]
+    q: Option<f64>,
+    #[serde(rename = "N")]
+    n: Option<f64>,
+    #[serde(rename = "B")]
+    b: Option<f64>,
+    #[serde(rename = "K")]
+    k: Option<f64>,
+    #[serde(rename = "R")]
+    r: Option<f64>,
+}
+
+impl Coefs {
+    fn to_coefficients(&self) -> Coefficients {
+        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        Coefficients {
+            q: v(self.q),
+            n: v(self.n),
+            b: v(self.b),
+            k: v(self.k),
+            r: v(self.r),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+struct Frame {
+    centre_s: Option<f64>,
+    #[serde(default)]
+    coefficients: Coefs,
+}
+
+fn numbers(v: &[Option<f64>]) -> Vec<f64> {
+    v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()
+}
+
+fn read(json: &str) -> Result<Report, StoredChartError> {
+    serde_json::from_str(json).map_err(|e| StoredChartError::Json(e.to_string()))
+}
+
+/// The axes named `axis`, or all of them.
+fn select<'a>(report: &'a Report, axis: Option<&str>) -> Result<Vec<&'a Axis>, StoredChartError> {
+    if report.axes.is_empty() {
+        return Err(StoredChartError::NoAxes);
+    }
+    match axis {
+        None => Ok(report.axes.iter().collect()),
+        Some(name) => report
+            .axes
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| vec![a])
+            .ok_or_else(|| StoredChartError::UnknownAxis {
+                axis: name.to_string(),
+                available: report
+                    .axes
+                    .iter()
+                    .map(|a| a.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            }),
+    }
+}
+
+/// The whole-run Allan chart of `axis` (the first axis if `None`) of an
+/// analysis document.
+pub fn allan_from_analysis_json(
+    json: &str,
+    axis: Option<&str>,
+    title: &str,
+) -> Result<AllanChart, StoredChartError> {
+    let report = read(json)?;
+    let a = select(&report, axis)?[0];
+    Ok(AllanChart {
+        title: title.to_string(),
+        tau_s: numbers(&a.allan.tau_s),
+        adev: numbers(&a.allan.adev),
+        adev_lo: numbers(&a.allan.adev_lo),
+        adev_hi: numbers(&a.allan.adev_hi),
+        coefficients: a.coefficients.as_ref().map(Coefs::to_coefficients),
+        ..AllanChart::default()
+    })
+}
+
+/// The per-frame chart of coefficient `term` of an analysis document: one
+/// line for `axis`, or one per axis if `None`.
+pub fn frames_from_analysis_json(
+    json: &str,
+    term: Term,
+    axis: Option<&str>,
+    title: &str,
+) -> Result<SeriesChart, StoredChartError> {
+    let report = read(json)?;
+    let mut chart = SeriesChart::for_term(title, term);
+    for a in select(&report, axis)? {
+        chart.lines.push(SeriesLine {
+            name: a.name.clone(),
+            x: a.frames
+                .iter()
+                .map(|f| f.centre_s.unwrap_or(f64::NAN))
+                .collect(),
+            y: a.frames
+                .iter()
+                .map(|f| f.coefficients.to_coefficients().get(term))
+                .collect(),
+        });
+    }
+    Ok(chart)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::allan::AllanCurve;
+    use crate::analysis::FrameReport;
+    use crate::chart::Size;
+    use crate::chart::test_support::*;
+    use serde_json::json;
+
+    fn analysis_json() -> String {
+        let curve = AllanCurve {
+            tau_s: vec![0.01, 0.1, 1.0, 10.0, 100.0],
+            m: vec![1, 10, 100, 1000, 10000],
+            adev: vec![30.0, 3.0, 0.35, 0.1, 0.08],
+            adev_lo: vec![29.0, 2.9, 0.33, 0.09, 0.06],
+            adev_hi: vec![31.0, 3.1, 0.37, 0.11, f64::INFINITY],
+            n_terms: vec![1; 5],
+            alpha: vec![0; 5],
+            edf: vec![1.0; 5],
+            n_phase: 100_001,
+        };
+        let coefs = Coefficients {
+            q: 0.1,
+            n: 0.005,
+            b: 0.1,
+            ..Coefficients::default()
+        };
+        let frames: Vec<FrameReport> = (0..5)
+            .map(|i| FrameReport {
+                index: i,
+                start_s: 20.0 * i as f64,
+                end_s: 20.0 * i as f64 + 20.0,
+                centre_s: 20.0 * i as f64 + 10.0,
+                coefficients: Coefficients {
+                    n: if i == 2 { f64::NAN } else { 0.005 },
+                    ..coefs
+                },
+            })
+            .collect();
+        // The report's own serialisation of its parts, as stored.
+        json!({
+            "sample_rate_hz": 100.0,
+            "axes": [
+                {"name": "x", "allan": curve, "coefficients": coefs, "fit": {}, "frames": frames},
+                {"name": "y", "allan": curve, "coefficients": coefs, "fit": {}, "frames": frames},
+            ],
+            "warnings": [],
+        })
+        .to_string()
+    }
+
+    #[test]
+    fn reads_the_allan_chart_of_an_axis() {
+        let json = analysis_json();
+        assert!(json.contains("null"), "infinite bound stored as null");
+        let c = allan_from_analysis_json(&json, Some("y"), "SN-1 run 3 y").unwrap();
+        assert_eq!(c.tau_s.len(), 5);
+        assert!(c.adev_hi[4].is_nan());
+        assert_eq!(c.coefficients.unwrap().n, 0.005);
+        let svg = c.render(Size::DEFAULT);
+        let doc = parse(&svg);
+        assert_eq!(by_class(&doc, "gc-point").count(), 5);
+        assert!(all_text(&doc).iter().any(|t| t == "N = 0.00500 deg/√h"));
+        let first = allan_from_analysis_json(&json, None, "").unwrap();
+        assert_eq!(first.adev, c.adev);
+    }
+
+    #[test]
+    fn reads_the_frames_of_one_or_all_axes() {
+        let json = analysis_json();
+        let c = frames_from_analysis_json(&json, Term::N, None, "").unwrap();
+        assert_eq!(c.lines.len(), 2);
+        assert_eq!(c.lines[0].x, [10.0, 30.0, 50.0, 70.0, 90.0]);
+        assert!(c.lines[0].y[2].is_nan());
+        assert_eq!(c.y_unit, "deg/sqrt(h)");
+        let one = frames_from_analysis_json(&json, Term::B, Some("x"), "").unwrap();
+        assert_eq!(one.lines.len(), 1);
+        assert_eq!(one.lines[0].y, [0.1; 5]);
+        let doc_text = one.render(Size::DEFAULT);
+        assert!(all_text(&parse(&doc_text)).iter().any(|t| t == "B (deg/h)"));
+    }
+
+    #[test]
+    fn errors_name_the_problem() {
+        let json = analysis_json();
+        let e = allan_from_analysis_json(&json, Some("z"), "").unwrap_err();
+        assert_eq!(
+            e,
+            StoredChartError::UnknownAxis {
+                axis: "z".into(),
+                available: "x, y".into()
+            }
+        );
+        assert!(e.to_string().contains("x, y"));
+        assert!(matches!(
+            frames_from_analysis_json("{", Term::N, None, ""),
+            Err(StoredChartError::Json(_))
+        ));
+        assert_eq!(
+            allan_from_analysis_json(r#"{"axes": []}"#, None, "").unwrap_err(),
+            StoredChartError::NoAxes
+        );
+    }
+}
