@@ -134,7 +134,8 @@ paths:
           content:
             application/yaml:
               schema:
-                type: string
+                type: object
+                required: [openapi, info, paths]
 
   /v1/gyros:
     get:
@@ -289,10 +290,12 @@ paths:
             format: date-time
         - name: label
           in: query
-          description: Free text kept with the run (at most 200 characters, no control characters).
+          description: Free text kept with the run (1 to 200 characters, no control characters).
           schema:
             type: string
+            minLength: 1
             maxLength: 200
+            pattern: '^[^\x00-\x1F\x7F-\x9F]+$'
         - name: Idempotency-Key
           in: header
           description: |
@@ -303,7 +306,7 @@ paths:
             type: string
             minLength: 1
             maxLength: 200
-            pattern: '^[\x20-\x7E]+$'
+            pattern: '^[\x21-\x7E]([\x20-\x7E]*[\x21-\x7E])?$'
       requestBody:
         required: true
         content:
@@ -446,6 +449,8 @@ paths:
             type: integer
             minimum: 0
             maximum: 100000
+            not:
+              const: 1
             default: 0
         - name: last
           in: query
@@ -503,9 +508,10 @@ paths:
             exclusiveMinimum: 0
         - name: taus
           in: query
-          description: 'Averaging times: `octave`, `decade`, `log:N` (N per decade) or a comma-separated list of seconds such as `0.1,1,10`.'
+          description: 'Averaging times: `octave`, `decade`, `log:N` (N per decade, 1 to 1000) or a comma-separated list of seconds such as `0.1,1,10`.'
           schema:
             type: string
+            pattern: '^(octave|decade|log:([1-9][0-9]{0,2}|1000)|[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?(,[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?)*)$'
       responses:
         '401':
           $ref: '#/components/responses/Unauthorized'
@@ -529,6 +535,8 @@ paths:
           $ref: '#/components/responses/BadParameter'
         '404':
           $ref: '#/components/responses/NotFound'
+        '422':
+          $ref: '#/components/responses/BadData'
         '500':
           $ref: '#/components/responses/Internal'
         '503':
@@ -659,6 +667,7 @@ paths:
             type: integer
             format: int64
             minimum: 1
+            maximum: 9223372036854775807
       responses:
         '401':
           $ref: '#/components/responses/Unauthorized'
@@ -792,6 +801,7 @@ paths:
           description: Only this axis (default every axis).
           schema:
             type: string
+            minLength: 1
         - name: horizon
           in: query
           description: Forecast steps (frames) ahead to rank on; the cache holds 120.
@@ -874,6 +884,7 @@ components:
       description: Axis name (a CSV column name, or x, y, z... for binary input); default the gyro's first axis in name order. An axis the gyro has no frames of is 404.
       schema:
         type: string
+        minLength: 1
     Coef:
       name: coef
       in: query
@@ -1079,6 +1090,7 @@ components:
       type: integer
       format: int64
       minimum: 1
+      maximum: 9223372036854775807
     SerialString:
       type: string
       pattern: '^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$'

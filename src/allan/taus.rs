@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 
 use super::AllanError;
 
+/// Most points per decade `log:N` may ask for.
+pub const MAX_PER_DECADE: u32 = 1000;
+
 /// How to choose the averaging times.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum TauSpec {
@@ -53,8 +56,8 @@ impl FromStr for TauSpec {
                 .trim()
                 .parse()
                 .map_err(|_| bad("log:N needs a positive integer N"))?;
-            if n == 0 {
-                return Err(bad("log:N needs N >= 1"));
+            if !(1..=MAX_PER_DECADE).contains(&n) {
+                return Err(bad("log:N needs N from 1 to 1000"));
             }
             return Ok(TauSpec::PerDecade(n));
         }
@@ -148,6 +151,11 @@ mod tests {
             Ok(TauSpec::Seconds(vec![0.1, 1.0, 10.0]))
         );
         assert!("log:0".parse::<TauSpec>().is_err());
+        assert!("log:1000".parse::<TauSpec>().is_ok());
+        // Beyond 1000 per decade the curve is no finer (taus are whole
+        // sample counts) and memory grows with N: refused.
+        assert!("log:1001".parse::<TauSpec>().is_err());
+        assert!("log:4294967295".parse::<TauSpec>().is_err());
         assert!("fast".parse::<TauSpec>().is_err());
     }
 

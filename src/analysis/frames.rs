@@ -29,6 +29,11 @@ impl Frame {
 
 /// Lays whole frames over `n_samples` samples at `fs` Hz. A partial frame
 /// at the end is dropped.
+/// Most frames per axis one analysis may have: beyond it the per-frame
+/// series is finer than any forecast needs and the job's time and the
+/// history's size grow without bound.
+pub const MAX_FRAMES: usize = 100_000;
+
 pub fn frames(
     n_samples: usize,
     fs: f64,
@@ -67,6 +72,15 @@ pub fn frames(
     let len = len as usize;
     let step = ((step_s * fs).round() as usize).max(1);
     let count = (n_samples - len) / step + 1;
+    if count > MAX_FRAMES {
+        return Err(AnalysisError::BadParameter {
+            name: "step_s",
+            message: format!(
+                "{step_s} s steps make {count} frames per axis; at most {MAX_FRAMES} are analysed, \
+                 use a longer step"
+            ),
+        });
+    }
     Ok((0..count)
         .map(|index| {
             let start = index * step;

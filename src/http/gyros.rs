@@ -234,9 +234,9 @@ pub async fn reanalyze(
         crate::analysis::frames(r.n_samples as usize, r.sample_rate_hz, f, step_s).map_err(
             |e| match e {
                 crate::analysis::AnalysisError::BadParameter { name, message } => {
-                    ApiError::param(name, format!("run {}: {message}", r.id))
+                    ApiError::BadData(format!("parameter {name}: run {}: {message}", r.id))
                 }
-                other => ApiError::param("frame_s", format!("run {}: {other}", r.id)),
+                other => ApiError::BadData(format!("parameter frame_s: run {}: {other}", r.id)),
             },
         )?;
         let params = serde_json::to_string(&JobParams {

@@ -75,6 +75,12 @@ impl Query {
                     format!("unknown parameter; {takes}"),
                 ));
             }
+            if v.is_empty() {
+                return Err(ApiError::param(
+                    clip(&k),
+                    "is empty; give a value or leave the parameter out",
+                ));
+            }
             if values.insert(k.to_string(), v.to_string()).is_some() {
                 return Err(ApiError::param(clip(&k), "given more than once"));
             }
@@ -203,10 +209,15 @@ mod tests {
 
     #[test]
     fn query_errors_name_the_parameter() {
-        let q = Query::parse(Some("a=1&b=x&c=&d=-2"), &["a", "b", "c", "d"]).unwrap();
+        let q = Query::parse(Some("a=1&b=x&d=-2"), &["a", "b", "c", "d"]).unwrap();
         assert_eq!(q.number("a").unwrap(), Some(1.0));
         assert!(matches!(q.number("b"), Err(ApiError::BadParameter { name, .. }) if name == "b"));
         assert_eq!(q.number("c").unwrap(), None);
+        // An empty value is refused by name, not read as absent.
+        assert!(matches!(
+            Query::parse(Some("a=1&c="), &["a", "c"]),
+            Err(ApiError::BadParameter { name, .. }) if name == "c"
+        ));
         assert!(q.positive("d").is_err());
         assert!(Query::parse(Some("zz=1"), &["a"]).is_err());
         assert!(Query::parse(Some("a=1&a=2"), &["a"]).is_err());

@@ -225,8 +225,9 @@ impl From<RecordingError> for ApiError {
     fn from(e: RecordingError) -> Self {
         match e {
             RecordingError::UnknownKind(_) => ApiError::param("input", e.to_string()),
-            RecordingError::UnknownUnit(_) | RecordingError::UnitNotForKind { .. } => {
-                ApiError::param("unit", e.to_string())
+            RecordingError::UnknownUnit(_) => ApiError::param("unit", e.to_string()),
+            RecordingError::UnitNotForKind { .. } => {
+                ApiError::BadData(format!("parameter unit: {e}"))
             }
             RecordingError::UnknownFormat(_) => ApiError::param("format", e.to_string()),
             RecordingError::BadSampleRate(_) => ApiError::param("sample_rate_hz", e.to_string()),
@@ -249,9 +250,10 @@ impl From<crate::grey::GreyError> for ApiError {
                 .to_string()
         };
         match &e {
-            G::HoldoutTooLarge { .. } | G::HoldoutOfOne => {
-                ApiError::param("holdout", without("holdout"))
+            G::HoldoutTooLarge { .. } => {
+                ApiError::BadData(format!("parameter holdout: {}", without("holdout")))
             }
+            G::HoldoutOfOne => ApiError::param("holdout", without("holdout")),
             G::HorizonTooLarge { .. } => ApiError::param("horizon", without("horizon")),
             _ => ApiError::BadData(format!("the coefficient series cannot be forecast: {text}")),
         }
@@ -261,7 +263,9 @@ impl From<crate::grey::GreyError> for ApiError {
 impl From<AnalysisError> for ApiError {
     fn from(e: AnalysisError) -> Self {
         match e {
-            AnalysisError::BadParameter { name, message } => ApiError::param(name, message),
+            AnalysisError::BadParameter { name, message } => {
+                ApiError::BadData(format!("parameter {name}: {message}"))
+            }
             other => ApiError::BadData(other.to_string()),
         }
     }

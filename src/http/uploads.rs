@@ -90,16 +90,13 @@ impl UploadSpec {
     fn format_for(&self, content_type: &str) -> Result<Format, ApiError> {
         match (content_type, self.format) {
             ("text/csv", None | Some(Format::Csv)) => Ok(Format::Csv),
-            ("text/csv", Some(other)) => Err(ApiError::param(
-                "format",
-                format!(
-                    "{other} does not fit content type text/csv; send binary as application/octet-stream"
-                ),
-            )),
+            ("text/csv", Some(other)) => Err(ApiError::BadData(format!(
+                "parameter format: {other} does not fit content type text/csv; send binary as application/octet-stream"
+            ))),
             ("application/octet-stream", Some(f)) => Ok(f),
-            ("application/octet-stream", None) => Err(ApiError::param(
-                "format",
-                "is required for application/octet-stream: f64le, f32le or i32le",
+            ("application/octet-stream", None) => Err(ApiError::BadData(
+                "parameter format: is required for application/octet-stream: f64le, f32le or i32le"
+                    .into(),
             )),
             (other, _) => Err(ApiError::UnsupportedMediaType(other.to_string())),
         }
@@ -438,15 +435,17 @@ async fn upload_batch(
         }
     }
     state.wake.notify_waiters();
-    let location = batch_id
-        .map(|b| format!("/v1/batches/{b}"))
-        .unwrap_or_default();
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location)],
-        axum::Json(json!({"batch": {"id": batch_id}, "runs": out_runs, "jobs": out_jobs})),
-    )
-        .into_response())
+    let body = axum::Json(json!({"batch": {"id": batch_id}, "runs": out_runs, "jobs": out_jobs}));
+    // Every part stored already: no new batch, so nothing to point at.
+    Ok(match batch_id {
+        Some(b) => (
+            StatusCode::ACCEPTED,
+            [(header::LOCATION, format!("/v1/batches/{b}"))],
+            body,
+        )
+            .into_response(),
+        None => (StatusCode::ACCEPTED, body).into_response(),
+    })
 }
 
 /// A validated upload, parsed and hashed.
