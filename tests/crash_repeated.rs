@@ -47,7 +47,11 @@ async fn uploader(base: String, first_seed: u64, acked: Arc<Mutex<BTreeMap<i64, 
     let mut seed = first_seed;
     loop {
         // Mostly small runs, now and then one that keeps a worker busy.
-        let (seconds, axes) = if seed.is_multiple_of(4) { (600, 3) } else { (40, 1) };
+        let (seconds, axes) = if seed.is_multiple_of(4) {
+            (600, 3)
+        } else {
+            (40, 1)
+        };
         let body = recording(seed, seconds, axes);
         seed += 1;
         let url = format!(

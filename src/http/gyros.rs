@@ -7,6 +7,7 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
+use super::cache::cached;
 use super::params::{Query, check_serial, rfc3339};
 use super::problem::ApiError;
 use super::state::AppState;
@@ -88,8 +89,13 @@ fn units_json() -> Value {
 }
 
 /// The axis named in the query, or the gyro's first axis.
+/// The axis a history or forecast request is about: the `axis` parameter,
+/// or the gyro's first axis; 404 for an unknown gyro or axis.
 async fn resolve_axis(store: &Store, serial: &str, q: &Query) -> Result<String, ApiError> {
-    let axes = store.axes_of(serial).await?;
+    let axes = store
+        .gyro_axes(serial)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no gyro {serial}")))?;
     match q.text("axis") {
         Some(a) if axes.iter().any(|x| x == a) => Ok(a.to_string()),
         Some(a) => Err(ApiError::NotFound(format!(
@@ -121,32 +127,67 @@ pub async fn coefficients(
     State(state): State<AppState>,
     Path(serial): Path<String>,
     RawQuery(raw): RawQuery,
-) -> Result<Json<Value>, ApiError> {
-    let serial = check_serial(&serial)?;
-    let q = Query::parse(raw.as_deref(), &["axis", "coef", "from", "to"])?;
+) -> Result<Response, ApiError> {
+    let key = format!("coefficients/{serial}?{}", raw.as_deref().unwrap_or(""));
+    let generation = state.store.generation();
+    let cache = state.cache.clone();
+    cached(&cache, key, generation, JSON, || async move {
+        json_bytes(&coefficients_json(&state, &serial, raw.as_deref()).await?)
+    })
+    .await
+}
+
+async fn coefficients_json(
+    state: &AppState,
+    serial: &str,
+    raw: Option<&str>,
+) -> Result<Value, ApiError> {
+    let serial = check_serial(serial)?;
+    let q = Query::parse(raw, &["axis", "coef", "from", "to"])?;
     let term = q.term()?;
     let from = q.time_us("from")?;
     let to = q.time_us("to")?;
-    known_gyro(&state.store, serial).await?;
     let axis = resolve_axis(&state.store, serial, &q).await?;
     let points = state.store.history(serial, &axis, term, from, to).await?;
-    Ok(Json(json!({
+    Ok(json!({
         "serial": serial,
         "axis": axis,
         "coefficient": term.name(),
         "unit": term.unit(),
         "points": points_json(&points),
-    })))
+    }))
+}
+
+const JSON: &str = "application/json";
+
+fn json_bytes(v: &Value) -> Result<bytes::Bytes, ApiError> {
+    serde_json::to_vec(v)
+        .map(bytes::Bytes::from)
+        .map_err(|_| ApiError::Internal)
 }
 
 pub async fn forecast(
     State(state): State<AppState>,
     Path(serial): Path<String>,
     RawQuery(raw): RawQuery,
-) -> Result<Json<Value>, ApiError> {
-    let serial = check_serial(&serial)?;
+) -> Result<Response, ApiError> {
+    let key = format!("forecast/{serial}?{}", raw.as_deref().unwrap_or(""));
+    let generation = state.store.generation();
+    let cache = state.cache.clone();
+    cached(&cache, key, generation, JSON, || async move {
+        json_bytes(&forecast_json(&state, &serial, raw.as_deref()).await?)
+    })
+    .await
+}
+
+async fn forecast_json(
+    state: &AppState,
+    serial: &str,
+    raw: Option<&str>,
+) -> Result<Value, ApiError> {
+    let serial = check_serial(serial)?;
     let q = Query::parse(
-        raw.as_deref(),
+        raw,
         &["axis", "coef", "model", "horizon", "holdout", "last"],
     )?;
     let term = q.term()?;
@@ -154,7 +195,6 @@ pub async fn forecast(
     let horizon = q.integer("horizon", 0, 1000)?.unwrap_or(30) as usize;
     let holdout = q.integer("holdout", 0, 100_000)?.unwrap_or(0) as usize;
     let last = q.integer("last", 4, 1_000_000)?;
-    known_gyro(&state.store, serial).await?;
     let axis = resolve_axis(&state.store, serial, &q).await?;
     let mut points = state.store.history(serial, &axis, term, None, None).await?;
     if let Some(last) = last {
@@ -192,7 +232,7 @@ pub async fn forecast(
     v["series"] = json!(points_json(&points));
     v["forecast_t"] = json!(forecast_t);
     v["step_s"] = json!(step_us.map(|s| s as f64 / 1e6));
-    Ok(Json(v))
+    Ok(v)
 }
 
 /// The typical time between consecutive points: the median step.

@@ -4,6 +4,7 @@
 
 mod auth;
 mod batches;
+mod cache;
 mod fleet;
 mod gyros;
 mod jobs;

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use tokio::sync::Notify;
 
 use super::auth::AuthPolicy;
+use super::cache::ResponseCache;
 use crate::metrics::Metrics;
 use crate::storage::Store;
 
@@ -34,4 +35,5 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     pub wake: Arc<Notify>,
     pub auth: Arc<AuthPolicy>,
+    pub cache: Arc<ResponseCache>,
 }

@@ -185,6 +185,7 @@ impl Application {
             metrics: Arc::new(Metrics::default()),
             wake: Arc::new(Notify::new()),
             auth: Arc::new(AuthPolicy::new(beyond_loopback)),
+            cache: Arc::default(),
         };
         Ok(Application {
             listener,
@@ -253,15 +254,18 @@ impl Application {
     }
 }
 
-/// Analysis threads run at a lower CPU priority (nice 10) than the HTTP
-/// threads, so a GET is answered promptly while every core analyses.
+/// Analysis threads run under Linux's SCHED_IDLE policy: they get the
+/// CPU only when no normal thread (HTTP, SQLite, the parsers of uploads)
+/// wants it, so a GET is answered promptly while every core analyses. No
+/// privilege is needed to lower one's own priority; where it fails (or on
+/// other systems) they stay at normal priority.
 fn lower_thread_priority() {
     #[cfg(target_os = "linux")]
-    // SAFETY: gettid and setpriority take no pointers; on Linux the nice
-    // value belongs to the thread, so only this analysis thread changes.
+    // SAFETY: sched_setscheduler reads the param struct we pass by
+    // reference and nothing else; pid 0 is the calling thread.
     unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        if libc::setpriority(libc::PRIO_PROCESS, tid, 10) != 0 {
+        let param = libc::sched_param { sched_priority: 0 };
+        if libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) != 0 {
             tracing::debug!("could not lower the analysis thread's priority");
         }
     }

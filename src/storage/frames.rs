@@ -79,37 +79,71 @@ impl Store {
         to_us: Option<i64>,
     ) -> Result<Vec<FramePoint>, StoreError> {
         let col = column(term);
-        let rows = sqlx::query(AssertSqlSafe(format!(
-            "SELECT f.t_us, f.{col} AS value, f.run_id, f.frame_index FROM frames f JOIN runs r ON r.id = f.run_id \
-             WHERE r.serial = ?1 AND f.axis = ?2 AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4) \
-             ORDER BY f.t_us, f.run_id, f.frame_index"
+        // One row holding the whole series: sqlx hands SQLite rows over one
+        // by one between threads, which cost more than the query itself
+        // for long histories. Values travel as 17-digit text (`%!.17g`;
+        // the `!` lifts SQLite's 16-digit cap), so they round-trip exactly.
+        let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
+            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index) \
+               ORDER BY f.t_us, f.run_id, f.frame_index) \
+             FROM frames f JOIN runs r ON r.id = f.run_id \
+             WHERE r.serial = ?1 AND f.axis = ?2 AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
         )))
         .bind(serial)
         .bind(axis)
         .bind(from_us)
         .bind(to_us)
-        .fetch_all(&self.pool)
+        .fetch_one(&self.pool)
         .await?;
-        rows.iter()
-            .map(|r| {
+        let rows: Vec<(i64, String, i64, i64)> =
+            serde_json::from_str(packed.as_deref().unwrap_or("[]"))
+                .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
+        rows.into_iter()
+            .map(|(t_us, value, run_id, frame)| {
+                let value = value.parse::<f64>().map_err(|e| {
+                    StoreError::Corrupt(format!("history of {serial}/{axis}: {value:?}: {e}"))
+                })?;
                 Ok(FramePoint {
-                    t_us: r.try_get("t_us")?,
-                    value: r.try_get("value")?,
-                    run_id: r.try_get("run_id")?,
-                    frame: r.try_get("frame_index")?,
+                    t_us,
+                    value,
+                    run_id,
+                    frame,
                 })
             })
             .collect()
     }
 
-    /// Axes that have frames for a serial.
+    /// Axes that have frames for a serial: those of its analysed runs
+    /// (a run's frames and its analysis are written in one transaction),
+    /// read from the runs rather than from every frame.
     pub async fn axes_of(&self, serial: &str) -> Result<Vec<String>, StoreError> {
         Ok(sqlx::query_scalar(
-            "SELECT DISTINCT f.axis FROM frames f JOIN runs r ON r.id = f.run_id WHERE r.serial = ?1 ORDER BY f.axis",
+            "SELECT DISTINCT a.value FROM runs r, json_each(r.axes_json) a \
+             WHERE r.serial = ?1 AND r.analysis_json IS NOT NULL ORDER BY a.value",
         )
         .bind(serial)
         .fetch_all(&self.pool)
         .await?)
+    }
+
+    /// `None` for an unknown serial, else the axes that have frames: the
+    /// two lookups every history and forecast starts with, in one query.
+    pub async fn gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
+        let packed: Option<String> = sqlx::query_scalar(
+            "SELECT (SELECT json_group_array(value ORDER BY value) FROM ( \
+                 SELECT DISTINCT a.value FROM runs r, json_each(r.axes_json) a \
+                 WHERE r.serial = g.serial AND r.analysis_json IS NOT NULL)) \
+             FROM gyros g WHERE g.serial = ?1",
+        )
+        .bind(serial)
+        .fetch_optional(&self.pool)
+        .await?;
+        packed
+            .map(|p| {
+                serde_json::from_str(&p)
+                    .map_err(|e| StoreError::Corrupt(format!("axes of {serial}: {e}")))
+            })
+            .transpose()
     }
 
     /// The latest frame of each axis of a serial.

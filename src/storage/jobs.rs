@@ -238,6 +238,7 @@ impl Store {
             .execute(&mut *tx)
             .await?;
         tx.commit().await?;
+        self.bump_generation();
         Ok(true)
     }
 

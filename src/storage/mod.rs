@@ -16,6 +16,8 @@ mod runs;
 mod samples;
 
 use std::str::FromStr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use sqlx::sqlite::{
@@ -64,6 +66,10 @@ impl StoreError {
 pub struct Store {
     pool: SqlitePool,
     read_only: bool,
+    /// Bumped after every commit that changes runs or frames. Only the
+    /// process holding the instance lock writes those, so a cache keyed on
+    /// it (the HTTP layer's) is never stale.
+    generation: Arc<AtomicU64>,
 }
 
 /// True when a SQLite URL asks for read-only access (`?mode=ro`).
@@ -116,6 +122,7 @@ impl Store {
         Ok(Store {
             pool,
             read_only: false,
+            generation: Arc::default(),
         })
     }
 
@@ -147,7 +154,17 @@ impl Store {
         Ok(Store {
             pool,
             read_only: true,
+            generation: Arc::default(),
         })
+    }
+
+    /// The data generation: it changes whenever runs or frames change.
+    pub fn generation(&self) -> u64 {
+        self.generation.load(Ordering::Acquire)
+    }
+
+    fn bump_generation(&self) {
+        self.generation.fetch_add(1, Ordering::AcqRel);
     }
 
     /// True for a database opened with `?mode=ro`.

@@ -151,6 +151,7 @@ impl Store {
             stored.push((run_id, Some(job_id)));
         }
         tx.commit().await?;
+        self.bump_generation();
         let mut outcomes = Vec::with_capacity(stored.len());
         for (run_id, job_id) in stored {
             let run = self
@@ -222,6 +223,7 @@ impl Store {
                 .fetch_optional(&mut *tx)
                 .await?;
         tx.commit().await?;
+        self.bump_generation();
         Ok(serial)
     }
 
