@@ -50,11 +50,58 @@ tags:
     description: The durable analysis queue and batches of jobs.
   - name: fleet
     description: Risk ranking across all gyros.
+  - name: charts
+    description: Server-rendered SVG charts.
+  - name: dashboard
+    description: The browser dashboard (static files).
 
 security:
   - bearerKey: []
 
 paths:
+  /:
+    get:
+      tags: [dashboard]
+      operationId: dashboard
+      security: []
+      summary: The browser dashboard
+      description: The fleet table, gyro and run pages. Static and open; the data it shows is fetched from the API with the key the user enters (kept for the browser session, never put in a URL).
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
+
+  /dashboard/app.js:
+    get:
+      tags: [dashboard]
+      operationId: dashboardScript
+      security: []
+      summary: The dashboard's script
+      responses:
+        '200':
+          description: The script.
+          content:
+            text/javascript:
+              schema:
+                type: string
+
+  /dashboard/app.css:
+    get:
+      tags: [dashboard]
+      operationId: dashboardStyle
+      security: []
+      summary: The dashboard's style sheet
+      responses:
+        '200':
+          description: The style sheet.
+          content:
+            text/css:
+              schema:
+                type: string
+
   /healthz:
     get:
       tags: [ops]
@@ -835,6 +882,152 @@ paths:
           $ref: '#/components/responses/Internal'
         '503':
           $ref: '#/components/responses/Unavailable'
+
+  /v1/runs/{id}/allan.svg:
+    get:
+      tags: [charts]
+      operationId: runAllanChart
+      summary: Allan deviation chart of a run
+      description: Log-log overlapping Allan deviation (deg/h over tau in s) of the whole run with its 68.3 % band, the fitted IEEE 952 model, its term asymptotes labelled with their values and units, and the slope read-off points.
+      parameters:
+        - $ref: '#/components/parameters/RunId'
+        - name: axis
+          in: query
+          description: Axis (default the first).
+          schema: {type: string, minLength: 1}
+        - name: width
+          in: query
+          description: Width, px (default 800).
+          schema: {type: integer, minimum: 400, maximum: 4000}
+        - name: height
+          in: query
+          description: Height, px (default 500).
+          schema: {type: integer, minimum: 300, maximum: 4000}
+      responses:
+        '200':
+          description: The chart, SVG 1.1 (readable at 800x500 and on dark backgrounds; every label carries its unit).
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/runs/{id}/frames.svg:
+    get:
+      tags: [charts]
+      operationId: runFramesChart
+      summary: Per-frame coefficient chart of a run
+      description: 'The dynamic Allan view, one coefficient of every frame against time since the start of the run (s), one line per axis (or only `axis`).'
+      parameters:
+        - $ref: '#/components/parameters/RunId'
+        - name: axis
+          in: query
+          description: Only this axis (default every axis).
+          schema: {type: string, minLength: 1}
+        - $ref: '#/components/parameters/Coef'
+        - name: width
+          in: query
+          description: Width, px (default 800).
+          schema: {type: integer, minimum: 400, maximum: 4000}
+        - name: height
+          in: query
+          description: Height, px (default 500).
+          schema: {type: integer, minimum: 300, maximum: 4000}
+      responses:
+        '200':
+          description: The chart, SVG 1.1 (readable at 800x500 and on dark backgrounds; every label carries its unit).
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
+  /v1/gyros/{serial}/forecast.svg:
+    get:
+      tags: [charts]
+      operationId: forecastChart
+      summary: Forecast chart of one coefficient's history
+      description: The history, the improved model's smoothed series, the fitted values and the forecast, with the holdout shaded; C, P and the grade in the legend. Takes the parameters of the forecast route.
+      parameters:
+        - $ref: '#/components/parameters/Serial'
+        - $ref: '#/components/parameters/Axis'
+        - $ref: '#/components/parameters/Coef'
+        - $ref: '#/components/parameters/Model'
+        - name: horizon
+          in: query
+          description: Forecast steps (frames) after the training part.
+          schema: {type: integer, minimum: 0, maximum: 1000, default: 30}
+        - name: holdout
+          in: query
+          description: Last points held out for validation (0, or 2 up to the history length - 4; else 422).
+          schema:
+            type: integer
+            minimum: 0
+            maximum: 100000
+            not:
+              const: 1
+            default: 0
+        - name: last
+          in: query
+          description: Use only the last this many points of the history.
+          schema: {type: integer, minimum: 4, maximum: 1000000}
+        - name: width
+          in: query
+          description: Width, px (default 800).
+          schema: {type: integer, minimum: 400, maximum: 4000}
+        - name: height
+          in: query
+          description: Height, px (default 500).
+          schema: {type: integer, minimum: 300, maximum: 4000}
+      responses:
+        '200':
+          description: The chart, SVG 1.1 (readable at 800x500 and on dark backgrounds; every label carries its unit).
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        '422':
+          $ref: '#/components/responses/BadData'
 
 components:
   securitySchemes:

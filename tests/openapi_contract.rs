@@ -173,6 +173,9 @@ impl<'a> Client<'a> {
             })
         } else if bytes.is_empty() {
             Value::Null
+        } else if content_type.as_deref() == Some("application/yaml") {
+            // Documented (as schemathesis reads it) as the parsed document.
+            openapi::parse_spec(&String::from_utf8_lossy(&bytes))
         } else {
             Value::String(String::from_utf8_lossy(&bytes).into_owned())
         };
@@ -258,8 +261,8 @@ async fn every_route_answers_as_documented() {
     let on_disk =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml")).unwrap();
     assert_eq!(
-        spec_answer.body.as_str(),
-        Some(on_disk.as_str()),
+        spec_answer.body,
+        openapi::parse_spec(&on_disk),
         "/openapi.yaml serves the file"
     );
     let empty = c.get("/v1/gyros", "/v1/gyros").await;
@@ -411,6 +414,73 @@ async fn every_route_answers_as_documented() {
         .await;
     expect(&analysis, 200, "analysis");
     assert_eq!(analysis.body["axes"].as_array().unwrap().len(), 2);
+    // ---- charts and the dashboard
+    let svg = |a: &Answer, what: &str| {
+        expect(a, 200, what);
+        let text = a.body.as_str().unwrap_or_default();
+        assert!(
+            text.starts_with("<svg") || text.starts_with("<?xml"),
+            "{what}: {text:.80}"
+        );
+    };
+    let allan = c
+        .get(
+            "/v1/runs/{id}/allan.svg",
+            &format!("/v1/runs/{run_id}/allan.svg?axis=y&width=900"),
+        )
+        .await;
+    svg(&allan, "allan.svg");
+    assert!(allan.body.as_str().unwrap().contains("(deg/h)"));
+    svg(
+        &c.get(
+            "/v1/runs/{id}/frames.svg",
+            &format!("/v1/runs/{run_id}/frames.svg?coef=N"),
+        )
+        .await,
+        "frames.svg",
+    );
+    let fsvg = c
+        .get(
+            "/v1/gyros/{serial}/forecast.svg",
+            "/v1/gyros/SN1/forecast.svg?coef=N&model=improved&holdout=3",
+        )
+        .await;
+    svg(&fsvg, "forecast.svg");
+    assert!(
+        fsvg.body.as_str().unwrap().contains("C ="),
+        "C in the legend"
+    );
+    expect(
+        &c.get(
+            "/v1/runs/{id}/allan.svg",
+            &format!("/v1/runs/{run_id}/allan.svg?axis=nope"),
+        )
+        .await,
+        404,
+        "allan.svg of an unknown axis",
+    );
+    expect(
+        &c.get(
+            "/v1/runs/{id}/allan.svg",
+            &format!("/v1/runs/{run_id}/allan.svg?width=10"),
+        )
+        .await,
+        400,
+        "allan.svg too narrow",
+    );
+    let page = c.get("/", "/").await;
+    expect(&page, 200, "dashboard");
+    assert!(page.body.as_str().unwrap().contains("/dashboard/app.js"));
+    expect(
+        &c.get("/dashboard/app.js", "/dashboard/app.js").await,
+        200,
+        "script",
+    );
+    expect(
+        &c.get("/dashboard/app.css", "/dashboard/app.css").await,
+        200,
+        "style",
+    );
     let page = c.get("/v1/jobs", "/v1/jobs?limit=2").await;
     expect(&page, 200, "jobs page");
     let cursor = page.body["next_cursor"].as_i64().expect("a next page");
@@ -530,18 +600,10 @@ async fn every_route_answers_as_documented() {
         let a = c.send(method, template, url, |r| r).await;
         expect(&a, 400, url);
     }
+    // Each parameter malformed on its own: 400 naming it.
     let upload_400: &[(&str, &str)] = &[
         ("input=rate&unit=deg/s", "text/csv"),
-        ("sample_rate_hz=100&input=rate&unit=arcsec", "text/csv"),
         ("sample_rate_hz=100&input=spin&unit=deg/s", "text/csv"),
-        (
-            "sample_rate_hz=100&input=rate&unit=deg/s&format=f64le",
-            "text/csv",
-        ),
-        (
-            "sample_rate_hz=100&input=rate&unit=deg/s",
-            "application/octet-stream",
-        ),
         (
             "sample_rate_hz=100&input=rate&unit=deg/s&scale=0",
             "text/csv",
@@ -551,14 +613,44 @@ async fn every_route_answers_as_documented() {
             "text/csv",
         ),
         (
-            "sample_rate_hz=100&input=rate&unit=deg/s&frame_s=0.1",
-            "text/csv",
-        ),
-        (
             "sample_rate_hz=100&input=rate&unit=deg/s&colour=red",
             "text/csv",
         ),
+        (
+            "sample_rate_hz=100&input=rate&unit=deg/s&label=",
+            "text/csv",
+        ),
     ];
+    // Each parameter valid, but not together or not for this body: 422.
+    let upload_422: &[(&str, &str)] = &[
+        ("sample_rate_hz=100&input=rate&unit=arcsec", "text/csv"),
+        (
+            "sample_rate_hz=100&input=rate&unit=deg/s&format=f64le",
+            "text/csv",
+        ),
+        (
+            "sample_rate_hz=100&input=rate&unit=deg/s",
+            "application/octet-stream",
+        ),
+        (
+            "sample_rate_hz=100&input=rate&unit=deg/s&frame_s=0.1",
+            "text/csv",
+        ),
+    ];
+    for (query, media) in upload_422 {
+        let body = csv1.clone();
+        let a = c
+            .send(
+                "POST",
+                UPLOAD,
+                &format!("/v1/gyros/SN1/runs?{query}"),
+                |r| r.header(CONTENT_TYPE, *media).body(body),
+            )
+            .await;
+        expect(&a, 422, query);
+        let detail = a.body["detail"].as_str().unwrap_or("");
+        assert!(detail.starts_with("parameter "), "{query}: {detail}");
+    }
     for (query, media) in upload_400 {
         let body = csv1.clone();
         let a = c

@@ -53,9 +53,13 @@ impl FromStr for Role {
 }
 
 /// The role a request needs, or `None` for the open endpoints (liveness,
-/// readiness, the API description and the dashboard's static page).
+/// readiness, the API description and the dashboard's static files, which
+/// hold no data).
 pub fn required_role(method: &Method, path: &str) -> Option<Role> {
-    if matches!(path, "/healthz" | "/readyz" | "/openapi.yaml") {
+    if matches!(
+        path,
+        "/healthz" | "/readyz" | "/openapi.yaml" | "/" | "/dashboard/app.js" | "/dashboard/app.css"
+    ) {
         return None;
     }
     Some(match *method {
@@ -90,6 +94,12 @@ mod tests {
         );
         assert_eq!(required_role(&Method::GET, "/healthz"), None);
         assert_eq!(required_role(&Method::GET, "/readyz"), None);
+        assert_eq!(required_role(&Method::GET, "/"), None);
+        assert_eq!(required_role(&Method::GET, "/dashboard/app.js"), None);
+        assert_eq!(
+            required_role(&Method::GET, "/dashboard/../v1/fleet"),
+            Some(Role::Read)
+        );
         // An unknown method still needs a key: it never slips through.
         assert_eq!(
             required_role(&Method::PATCH, "/v1/runs/1"),

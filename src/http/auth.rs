@@ -15,6 +15,9 @@ use super::problem::ApiError;
 use super::state::AppState;
 use crate::auth::{PresentedKey, Role, required_role};
 
+/// Longest a refused request's body is read and discarded.
+const DRAIN_TIME: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// When keys are required.
 #[derive(Debug, Default)]
 pub struct AuthPolicy {
@@ -45,7 +48,12 @@ pub async fn require_key(State(state): State<AppState>, req: Request, next: Next
     let authorization = req.headers().get(header::AUTHORIZATION).cloned();
     match check(&state, authorization, needed, &method, &path).await {
         Ok(()) => next.run(req).await,
-        Err(e) => e.into_response(),
+        Err(e) => {
+            // Let a client that is still sending (an upload) finish, within
+            // bounds, so it reads the 401/403 instead of a broken pipe.
+            let _ = tokio::time::timeout(DRAIN_TIME, super::uploads::drain(req.into_body())).await;
+            e.into_response()
+        }
     }
 }
 

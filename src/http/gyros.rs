@@ -158,9 +158,9 @@ async fn coefficients_json(
     }))
 }
 
-const JSON: &str = "application/json";
+pub(super) const JSON: &str = "application/json";
 
-fn json_bytes(v: &Value) -> Result<bytes::Bytes, ApiError> {
+pub(super) fn json_bytes(v: &Value) -> Result<bytes::Bytes, ApiError> {
     serde_json::to_vec(v)
         .map(bytes::Bytes::from)
         .map_err(|_| ApiError::Internal)
@@ -180,16 +180,27 @@ pub async fn forecast(
     .await
 }
 
-async fn forecast_json(
+/// A forecast request's parameters, its stored history and the report.
+pub(super) struct Forecasted {
+    pub axis: String,
+    pub term: Term,
+    pub horizon: usize,
+    pub holdout: usize,
+    pub points: Vec<FramePoint>,
+    pub report: grey::ForecastReport,
+}
+
+/// Parses a forecast query (plus `extra` names the caller handles), reads
+/// the history and runs the model off the async threads.
+pub(super) async fn run_forecast(
     state: &AppState,
     serial: &str,
     raw: Option<&str>,
-) -> Result<Value, ApiError> {
-    let serial = check_serial(serial)?;
-    let q = Query::parse(
-        raw,
-        &["axis", "coef", "model", "horizon", "holdout", "last"],
-    )?;
+    extra: &[&str],
+) -> Result<Forecasted, ApiError> {
+    let mut allowed = vec!["axis", "coef", "model", "horizon", "holdout", "last"];
+    allowed.extend_from_slice(extra);
+    let q = Query::parse(raw, &allowed)?;
     let term = q.term()?;
     let model = q.model()?;
     let horizon = q.integer("horizon", 0, 1000)?.unwrap_or(30) as usize;
@@ -212,6 +223,30 @@ async fn forecast_json(
         .await
         .map_err(|_| ApiError::Internal)?
         .map_err(ApiError::from)?;
+    Ok(Forecasted {
+        axis,
+        term,
+        horizon,
+        holdout,
+        points,
+        report,
+    })
+}
+
+async fn forecast_json(
+    state: &AppState,
+    serial: &str,
+    raw: Option<&str>,
+) -> Result<Value, ApiError> {
+    let serial = check_serial(serial)?;
+    let Forecasted {
+        axis,
+        term,
+        horizon,
+        holdout,
+        points,
+        report,
+    } = run_forecast(state, serial, raw, &[]).await?;
     let train = points.len() - holdout.min(points.len());
     let step_us = frame_spacing_us(&points[..train]);
     let last_t = train

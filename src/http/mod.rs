@@ -5,6 +5,8 @@
 mod auth;
 mod batches;
 mod cache;
+mod charts;
+mod dashboard;
 mod fleet;
 mod gyros;
 mod jobs;
@@ -31,6 +33,9 @@ pub use state::{AppState, Limits};
 /// Every route as (method, OpenAPI path); `openapi.yaml` must list exactly
 /// these (a test checks it).
 pub const ROUTES: &[(&str, &str)] = &[
+    ("GET", "/"),
+    ("GET", "/dashboard/app.js"),
+    ("GET", "/dashboard/app.css"),
     ("GET", "/healthz"),
     ("GET", "/readyz"),
     ("GET", "/metrics"),
@@ -40,10 +45,13 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("POST", "/v1/gyros/{serial}/runs"),
     ("GET", "/v1/gyros/{serial}/coefficients"),
     ("GET", "/v1/gyros/{serial}/forecast"),
+    ("GET", "/v1/gyros/{serial}/forecast.svg"),
     ("POST", "/v1/gyros/{serial}/reanalyze"),
     ("GET", "/v1/runs/{id}"),
     ("DELETE", "/v1/runs/{id}"),
     ("GET", "/v1/runs/{id}/analysis"),
+    ("GET", "/v1/runs/{id}/allan.svg"),
+    ("GET", "/v1/runs/{id}/frames.svg"),
     ("GET", "/v1/jobs"),
     ("GET", "/v1/jobs/{id}"),
     ("POST", "/v1/jobs/{id}/cancel"),
@@ -67,6 +75,9 @@ pub fn router(state: AppState) -> Router {
             limits.upload_timeout,
         ));
     Router::new()
+        .route("/", get(dashboard::index))
+        .route("/dashboard/app.js", get(dashboard::app_js))
+        .route("/dashboard/app.css", get(dashboard::app_css))
         .route("/healthz", get(ops::healthz))
         .route("/readyz", get(ops::readyz))
         .route("/metrics", get(ops::metrics))
@@ -75,9 +86,12 @@ pub fn router(state: AppState) -> Router {
         .route("/v1/gyros/{serial}", get(gyros::get))
         .route("/v1/gyros/{serial}/coefficients", get(gyros::coefficients))
         .route("/v1/gyros/{serial}/forecast", get(gyros::forecast))
+        .route("/v1/gyros/{serial}/forecast.svg", get(charts::forecast))
         .route("/v1/gyros/{serial}/reanalyze", post(gyros::reanalyze))
         .route("/v1/runs/{id}", get(runs::get).delete(runs::delete))
         .route("/v1/runs/{id}/analysis", get(runs::analysis))
+        .route("/v1/runs/{id}/allan.svg", get(charts::allan))
+        .route("/v1/runs/{id}/frames.svg", get(charts::frames))
         .route("/v1/jobs", get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::get))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))

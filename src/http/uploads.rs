@@ -157,7 +157,7 @@ fn body_error(context: &str, e: &(dyn std::error::Error + 'static)) -> ApiError 
 }
 
 /// Reads and discards up to [`DRAIN_BYTES`] of a body.
-async fn drain(mut body: Body) {
+pub(super) async fn drain(mut body: Body) {
     let mut seen = 0u64;
     while let Some(Ok(frame)) = body.frame().await {
         if let Ok(chunk) = frame.into_data() {

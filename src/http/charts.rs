@@ -1,0 +1,168 @@
+//! The chart routes: `GET /v1/runs/{id}/allan.svg`, `GET
+//! /v1/runs/{id}/frames.svg` and `GET /v1/gyros/{serial}/forecast.svg`.
+//! They read what the JSON routes read and hand it to the pure
+//! [`crate::chart`] renderers; answers are cached like the JSON ones.
+
+use axum::extract::{Path, RawQuery, State};
+use axum::response::Response;
+use bytes::Bytes;
+
+use super::cache::cached;
+use super::gyros::{Forecasted, run_forecast};
+use super::params::{Query, check_serial, parse_id};
+use super::problem::ApiError;
+use super::state::AppState;
+use crate::chart::{
+    self, ForecastChart, Size, StoredChartError, allan_from_analysis_json,
+    frames_from_analysis_json,
+};
+
+const SIZE_PARAMS: [&str; 2] = ["width", "height"];
+
+fn size(q: &Query) -> Result<Size, ApiError> {
+    let w = q.integer("width", 400, 4000)?.map(|v| v as u32);
+    let h = q.integer("height", 300, 4000)?.map(|v| v as u32);
+    Ok(Size::or_default(w, h))
+}
+
+fn chart_error(e: StoredChartError) -> ApiError {
+    match e {
+        StoredChartError::UnknownAxis { .. } | StoredChartError::NoAxes => {
+            ApiError::NotFound(e.to_string())
+        }
+        StoredChartError::Json(detail) => {
+            tracing::error!(%detail, "stored analysis does not parse");
+            ApiError::Internal
+        }
+    }
+}
+
+/// The analysis JSON of run `id`, or a 404 saying why there is none.
+async fn analysis_of(state: &AppState, id: i64) -> Result<(String, String), ApiError> {
+    let run = state
+        .store
+        .run(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
+    let json = state.store.analysis_json(id).await?.ok_or_else(|| {
+        ApiError::NotFound(format!(
+            "run {id} has no analysis yet: its job has not succeeded"
+        ))
+    })?;
+    Ok((run.serial, json))
+}
+
+pub async fn allan(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let key = format!("allan.svg/{id}?{}", raw.as_deref().unwrap_or(""));
+    let generation = state.store.generation();
+    let cache = state.cache.clone();
+    cached(
+        &cache,
+        key,
+        generation,
+        chart::CONTENT_TYPE,
+        || async move {
+            let id = parse_id("id", &id)?;
+            let mut allowed = vec!["axis"];
+            allowed.extend(SIZE_PARAMS);
+            let q = Query::parse(raw.as_deref(), &allowed)?;
+            let size = size(&q)?;
+            let (serial, json) = analysis_of(&state, id).await?;
+            let axis = q.text("axis").map(str::to_string);
+            let title = format!(
+                "{serial} · run {id} · axis {}",
+                axis.as_deref().unwrap_or("(first)")
+            );
+            let svg = tokio::task::spawn_blocking(move || {
+                allan_from_analysis_json(&json, axis.as_deref(), &title).map(|c| c.render(size))
+            })
+            .await
+            .map_err(|_| ApiError::Internal)?
+            .map_err(chart_error)?;
+            Ok(Bytes::from(svg))
+        },
+    )
+    .await
+}
+
+pub async fn frames(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let key = format!("frames.svg/{id}?{}", raw.as_deref().unwrap_or(""));
+    let generation = state.store.generation();
+    let cache = state.cache.clone();
+    cached(
+        &cache,
+        key,
+        generation,
+        chart::CONTENT_TYPE,
+        || async move {
+            let id = parse_id("id", &id)?;
+            let mut allowed = vec!["axis", "coef"];
+            allowed.extend(SIZE_PARAMS);
+            let q = Query::parse(raw.as_deref(), &allowed)?;
+            let size = size(&q)?;
+            let term = q.term()?;
+            let (serial, json) = analysis_of(&state, id).await?;
+            let axis = q.text("axis").map(str::to_string);
+            let title = format!("{serial} · run {id} · {} per frame", term.name());
+            let svg = tokio::task::spawn_blocking(move || {
+                frames_from_analysis_json(&json, term, axis.as_deref(), &title)
+                    .map(|c| c.render(size))
+            })
+            .await
+            .map_err(|_| ApiError::Internal)?
+            .map_err(chart_error)?;
+            Ok(Bytes::from(svg))
+        },
+    )
+    .await
+}
+
+pub async fn forecast(
+    State(state): State<AppState>,
+    Path(serial): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let key = format!("forecast.svg/{serial}?{}", raw.as_deref().unwrap_or(""));
+    let generation = state.store.generation();
+    let cache = state.cache.clone();
+    cached(
+        &cache,
+        key,
+        generation,
+        chart::CONTENT_TYPE,
+        || async move {
+            let serial = check_serial(&serial)?;
+            let q = Query::parse(
+                raw.as_deref(),
+                &[
+                    "axis", "coef", "model", "horizon", "holdout", "last", "width", "height",
+                ],
+            )?;
+            let size = size(&q)?;
+            let Forecasted {
+                axis,
+                term,
+                points,
+                report,
+                ..
+            } = run_forecast(&state, serial, raw.as_deref(), &SIZE_PARAMS).await?;
+            let title = format!("{serial} · axis {axis} · {} forecast", term.name());
+            let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+            let svg = tokio::task::spawn_blocking(move || {
+                ForecastChart::from_report(title, term, &series, &report).render(size)
+            })
+            .await
+            .map_err(|_| ApiError::Internal)?;
+            Ok(Bytes::from(svg))
+        },
+    )
+    .await
+}
