@@ -52,12 +52,21 @@ async fn analysis_of(state: &AppState, id: i64) -> Result<(String, String), ApiE
     Ok((run.serial, json))
 }
 
-pub async fn allan(
-    State(state): State<AppState>,
-    Path(id): Path<String>,
-    RawQuery(raw): RawQuery,
-) -> Result<Response, ApiError> {
-    let key = format!("allan.svg/{id}?{}", raw.as_deref().unwrap_or(""));
+/// A chart of run `id`'s stored analysis: parses the query (`names` plus
+/// width and height), reads the analysis and renders it off the async
+/// threads with `render(json, query, size, serial)`; cached under `kind`.
+async fn run_chart<F>(
+    state: AppState,
+    kind: &'static str,
+    id: String,
+    raw: Option<String>,
+    names: &'static [&'static str],
+    render: F,
+) -> Result<Response, ApiError>
+where
+    F: FnOnce(&str, &Query, Size, &str) -> Result<String, ApiError> + Send + 'static,
+{
+    let key = format!("{kind}/{id}?{}", raw.as_deref().unwrap_or(""));
     let generation = state.store.generation();
     let cache = state.cache.clone();
     cached(
@@ -67,23 +76,37 @@ pub async fn allan(
         chart::CONTENT_TYPE,
         || async move {
             let id = parse_id("id", &id)?;
-            let mut allowed = vec!["axis"];
-            allowed.extend(SIZE_PARAMS);
+            let allowed: Vec<&str> = names.iter().chain(&SIZE_PARAMS).copied().collect();
             let q = Query::parse(raw.as_deref(), &allowed)?;
             let size = size(&q)?;
             let (serial, json) = analysis_of(&state, id).await?;
-            let axis = q.text("axis").map(str::to_string);
-            let title = format!(
-                "{serial} · run {id} · axis {}",
-                axis.as_deref().unwrap_or("(first)")
-            );
-            let svg = tokio::task::spawn_blocking(move || {
-                allan_from_analysis_json(&json, axis.as_deref(), &title).map(|c| c.render(size))
-            })
-            .await
-            .map_err(|_| ApiError::Internal)?
-            .map_err(chart_error)?;
+            let title = format!("{serial} · run {id}");
+            let svg = tokio::task::spawn_blocking(move || render(&json, &q, size, &title))
+                .await
+                .map_err(|_| ApiError::Internal)??;
             Ok(Bytes::from(svg))
+        },
+    )
+    .await
+}
+
+pub async fn allan(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    run_chart(
+        state,
+        "allan.svg",
+        id,
+        raw,
+        &["axis"],
+        |json, q, size, title| {
+            let axis = q.text("axis");
+            let title = format!("{title} · axis {}", axis.unwrap_or("(first)"));
+            allan_from_analysis_json(json, axis, &title)
+                .map(|c| c.render(size))
+                .map_err(chart_error)
         },
     )
     .await
@@ -94,32 +117,18 @@ pub async fn frames(
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
 ) -> Result<Response, ApiError> {
-    let key = format!("frames.svg/{id}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.generation();
-    let cache = state.cache.clone();
-    cached(
-        &cache,
-        key,
-        generation,
-        chart::CONTENT_TYPE,
-        || async move {
-            let id = parse_id("id", &id)?;
-            let mut allowed = vec!["axis", "coef"];
-            allowed.extend(SIZE_PARAMS);
-            let q = Query::parse(raw.as_deref(), &allowed)?;
-            let size = size(&q)?;
+    run_chart(
+        state,
+        "frames.svg",
+        id,
+        raw,
+        &["axis", "coef"],
+        |json, q, size, title| {
             let term = q.term()?;
-            let (serial, json) = analysis_of(&state, id).await?;
-            let axis = q.text("axis").map(str::to_string);
-            let title = format!("{serial} · run {id} · {} per frame", term.name());
-            let svg = tokio::task::spawn_blocking(move || {
-                frames_from_analysis_json(&json, term, axis.as_deref(), &title)
-                    .map(|c| c.render(size))
-            })
-            .await
-            .map_err(|_| ApiError::Internal)?
-            .map_err(chart_error)?;
-            Ok(Bytes::from(svg))
+            let title = format!("{title} · {} per frame", term.name());
+            frames_from_analysis_json(json, term, q.text("axis"), &title)
+                .map(|c| c.render(size))
+                .map_err(chart_error)
         },
     )
     .await
