@@ -381,6 +381,12 @@ paths:
       description: |
         Every frame's value of one coefficient on one axis, from all runs of
         the gyro, ordered by the frames' centre times.
+
+        **CSV**: send `Accept: text/csv` to download this as CSV. CSV is
+        chosen when `text/csv` (or `text/*`) is acceptable with a higher q
+        than `application/json`, or the same q when JSON is reached only
+        through a wildcard; anything else, including `*/*` and an `Accept`
+        nothing satisfies, answers JSON (never 406).
       parameters:
         - $ref: '#/components/parameters/Serial'
         - $ref: '#/components/parameters/Axis'
@@ -410,6 +416,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CoefficientHistory'
+            text/csv:
+              schema:
+                type: string
+                description: |
+                  RFC 4180 CSV, CRLF line ends: a header row `t,value_<unit>,run_id,frame`
+                  (e.g. `value_deg_per_sqrt_h` for N), then one row per point. Numbers
+                  are written with shortest round-trip precision.
+          headers:
+            Content-Disposition:
+              description: 'CSV answers only: `attachment; filename="..."` with a file name of letters, digits, `.`, `_` and `-`.'
+              schema:
+                type: string
+            Vary:
+              description: Always `accept`; JSON and CSV are two representations of one resource.
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadParameter'
         '404':
@@ -608,7 +630,15 @@ paths:
       tags: [runs]
       operationId: getRunAnalysis
       summary: The analysis of a run
-      description: The analysis JSON of the run's last successful job, exactly as `gyrocast analyze` prints it.
+      description: |
+        The analysis JSON of the run's last successful job, exactly as
+        `gyrocast analyze` prints it.
+
+        **CSV**: send `Accept: text/csv` to download this as CSV. CSV is
+        chosen when `text/csv` (or `text/*`) is acceptable with a higher q
+        than `application/json`, or the same q when JSON is reached only
+        through a wildcard; anything else, including `*/*` and an `Accept`
+        nothing satisfies, answers JSON (never 406).
       parameters:
         - $ref: '#/components/parameters/RunId'
       responses:
@@ -624,6 +654,23 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/AnalysisReport'
+            text/csv:
+              schema:
+                type: string
+                description: |
+                  RFC 4180 CSV, CRLF line ends: one row per frame and axis, with the
+                  header `axis,frame,start_s,end_s,t,Q_arcsec,N_deg_per_sqrt_h,B_deg_per_h,K_deg_per_h_per_sqrt_h,R_deg_per_h2`;
+                  `t` is the frame centre (RFC 3339), as in the coefficient history. An
+                  empty coefficient is a null one.
+          headers:
+            Content-Disposition:
+              description: 'CSV answers only: `attachment; filename="..."` with a file name of letters, digits, `.`, `_` and `-`.'
+              schema:
+                type: string
+            Vary:
+              description: Always `accept`; JSON and CSV are two representations of one resource.
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadParameter'
         '404':
@@ -794,6 +841,12 @@ paths:
         whose forecast reaches `threshold` soonest, then by how far the
         forecast at `horizon` rises relative to the threshold (or, without
         one, to the latest value).
+
+        **CSV**: send `Accept: text/csv` to download this as CSV. CSV is
+        chosen when `text/csv` (or `text/*`) is acceptable with a higher q
+        than `application/json`, or the same q when JSON is reached only
+        through a wildcard; anything else, including `*/*` and an `Accept`
+        nothing satisfies, answers JSON (never 406).
       parameters:
         - $ref: '#/components/parameters/Coef'
         - name: axis
@@ -829,6 +882,23 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fleet'
+            text/csv:
+              schema:
+                type: string
+                description: |
+                  RFC 4180 CSV, CRLF line ends: the header
+                  `serial,axis,latest_<unit>,forecast_at_horizon_<unit>,grade,trend_a,first_step_over_threshold,risk`
+                  (unit as in `value_<unit>` of the history), then one row per ranked
+                  row, riskiest first; an absent value is an empty field.
+          headers:
+            Content-Disposition:
+              description: 'CSV answers only: `attachment; filename="..."` with a file name of letters, digits, `.`, `_` and `-`.'
+              schema:
+                type: string
+            Vary:
+              description: Always `accept`; JSON and CSV are two representations of one resource.
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadParameter'
         '500':

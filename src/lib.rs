@@ -24,13 +24,15 @@
 //! - [`cli`] is the `gyrocast` command line.
 //!
 //! [`chart`] renders the Allan, per-frame and forecast charts as SVG
-//! strings; it is pure like the analysis modules.
+//! strings and [`export`] writes CSV downloads; both are pure like the
+//! analysis modules.
 
 pub mod allan;
 pub mod analysis;
 pub mod auth;
 pub mod chart;
 pub mod cli;
+pub mod export;
 pub mod fit;
 pub mod grey;
 pub mod http;

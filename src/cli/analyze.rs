@@ -1,12 +1,13 @@
 //! `gyrocast analyze`: the whole-run and per-frame analysis of one file.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::{CliError, input, print_json};
+use super::{CliError, input, print_json, progress};
 use crate::allan::TauSpec;
-use crate::analysis::{self, AnalysisParams};
+use crate::analysis::{self, AnalysisParams, AnalysisReport};
+use crate::chart;
 use crate::recording::{Format, InputKind, Recording, RecordingOptions, Unit};
 
 #[derive(Debug, Args)]
@@ -42,6 +43,12 @@ pub struct AnalyzeArgs {
     /// Tau grid: octave, decade, log:N (N points per decade) or a comma-separated list of seconds [default: log:10].
     #[arg(long, value_parser = parse_taus)]
     pub taus: Option<TauSpec>,
+    /// Also write the whole-run Allan chart (SVG) of one axis to this file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// The axis charted by --plot [default: the first].
+    #[arg(long, requires = "plot")]
+    pub plot_axis: Option<String>,
 }
 
 fn parse_kind(s: &str) -> Result<InputKind, String> {
@@ -92,6 +99,48 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         require_frames: args.frame_s.is_some(),
         ..AnalysisParams::default()
     };
-    let report = analysis::analyze(&rec, &params, &|_| {})?;
+    let bar = progress::bar(progress::FRACTION_STEPS, "analyzing");
+    let report = analysis::analyze(&rec, &params, &|f| progress::set_fraction(&bar, f));
+    bar.finish_and_clear();
+    let report = report?;
+    if let Some(out) = &args.plot {
+        write_plot(out, args.plot_axis.as_deref(), &args.file, &report)?;
+    }
     print_json(&report)
+}
+
+/// Writes the Allan chart of the named axis (or the first) to `out`.
+fn write_plot(
+    out: &Path,
+    axis: Option<&str>,
+    file: &Path,
+    report: &AnalysisReport,
+) -> Result<(), CliError> {
+    let chosen = match axis {
+        Some(name) => report.axes.iter().find(|a| a.name == name),
+        None => report.axes.first(),
+    }
+    .ok_or_else(|| CliError::Flag {
+        flag: "plot-axis",
+        message: format!(
+            "no axis {:?}; the axes are {}",
+            axis.unwrap_or(""),
+            report
+                .axes
+                .iter()
+                .map(|a| a.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    })?;
+    let name = file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let title = format!("{name}: axis {}, whole run", chosen.name);
+    let svg = chart::AllanChart::from_axis(title, chosen).render(chart::Size::DEFAULT);
+    std::fs::write(out, svg).map_err(|source| CliError::Io {
+        path: out.to_path_buf(),
+        source,
+    })
 }

@@ -35,6 +35,18 @@ pub enum CliError {
     Flag { flag: &'static str, message: String },
     #[error("{0}")]
     Server(#[from] crate::server::ServerError),
+    /// The server answered with a problem; `detail` is its RFC 9457 detail.
+    #[error("{detail} (HTTP {status})")]
+    Api { status: u16, detail: String },
+    /// The server could not be reached, or answered something unreadable.
+    #[error("server: {0}")]
+    Remote(String),
+    #[error("job {id} {status}{detail}")]
+    JobFailed {
+        id: i64,
+        status: String,
+        detail: String,
+    },
     #[error("writing output: {0}")]
     Output(String),
 }

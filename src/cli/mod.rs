@@ -1,5 +1,6 @@
 //! The `gyrocast` command line: argument definitions and dispatch. Each
-//! subcommand reads its input, calls the pure library once, and prints JSON.
+//! subcommand reads its input, calls the pure library once (or, for
+//! `upload`, a running server), and prints JSON.
 
 mod analyze;
 mod backup;
@@ -7,8 +8,10 @@ mod error;
 mod forecast;
 mod input;
 mod keys;
+mod progress;
 mod serve;
 mod simulate;
+mod upload;
 
 use clap::{Parser, Subcommand};
 
@@ -41,6 +44,8 @@ pub enum Command {
     Backup(backup::BackupArgs),
     /// Create, list and revoke API keys.
     Keys(keys::KeysArgs),
+    /// Upload a recording to a running server; --wait follows its job.
+    Upload(upload::UploadArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -53,6 +58,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Backup(args)) => backup::run(&args),
         Some(Command::Keys(args)) => keys::run(&args),
+        Some(Command::Upload(args)) => upload::run(&args),
     }
 }
 

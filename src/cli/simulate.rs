@@ -7,7 +7,7 @@ use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{CliError, input, print_json};
+use super::{CliError, input, print_json, progress};
 use crate::fit::Coefficients;
 use crate::recording::{EncodeOptions, Format, InputKind, Unit, encode};
 use crate::simulate::{Drift, DriftSpec, NoiseSpec, simulate_rate_dph};
@@ -119,15 +119,20 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     for d in &args.drift {
         parse_drift(d, &mut spec.drift)?;
     }
+    // One step per axis simulated, one for encoding, one for writing.
+    let bar = progress::bar(args.axes.len() as u64 + 2, "simulating");
     let axes: Vec<(String, Vec<f64>)> = args
         .axes
         .par_iter()
         .enumerate()
         .map(|(i, name)| {
-            simulate_rate_dph(&spec, rate, n_samples, args.seed.wrapping_add(i as u64))
-                .map(|v| (name.clone(), v))
+            let axis = simulate_rate_dph(&spec, rate, n_samples, args.seed.wrapping_add(i as u64))
+                .map(|v| (name.clone(), v));
+            bar.inc(1);
+            axis
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .inspect_err(|_| bar.finish_and_clear())?;
     let bytes = encode(
         &axes,
         rate,
@@ -138,11 +143,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             scale: args.scale,
             time_column: args.time_column,
         },
-    )?;
-    std::fs::write(&args.out, bytes).map_err(|source| CliError::Io {
+    )
+    .inspect_err(|_| bar.finish_and_clear())?;
+    bar.inc(1);
+    let written = std::fs::write(&args.out, bytes).map_err(|source| CliError::Io {
         path: args.out.clone(),
         source,
-    })?;
+    });
+    bar.finish_and_clear();
+    written?;
     print_json(&Summary {
         out: &args.out,
         format,

@@ -7,18 +7,24 @@ use std::cmp::Ordering;
 
 use axum::Json;
 use axum::extract::{RawQuery, State};
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
+use super::negotiate::{self, Representation};
 use super::params::Query;
 use super::problem::ApiError;
 use super::state::AppState;
+use crate::export::csv;
 use crate::storage::FleetRow;
 use crate::worker::CACHED_HORIZON;
 
 pub async fn fleet(
     State(state): State<AppState>,
     RawQuery(raw): RawQuery,
-) -> Result<Json<Value>, ApiError> {
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let rep = Representation::of(&headers);
     let q = Query::parse(
         raw.as_deref(),
         &["coef", "axis", "horizon", "threshold", "model"],
@@ -38,14 +44,23 @@ pub async fn fleet(
         .filter_map(|r| Ranked::new(r, horizon, threshold))
         .collect();
     ranked.sort_by(Ranked::riskier_first);
-    Ok(Json(json!({
+    let resp = match rep {
+        Representation::Csv => {
+            let lines: Vec<csv::FleetLine> = ranked.iter().map(Ranked::line).collect();
+            csv::fleet_csv(term, &lines).into_response()
+        }
+        Representation::Json => Json(json!({
         "coefficient": term.name(),
         "unit": term.unit(),
         "model": model.to_string(),
         "horizon": horizon,
         "threshold": threshold,
         "rows": ranked.iter().map(Ranked::json).collect::<Vec<_>>(),
-    })))
+        }))
+        .into_response(),
+    };
+    let filename = csv::safe_filename(&format!("fleet_{}_{model}", term.name()));
+    Ok(negotiate::finish(resp, rep, &filename))
 }
 
 struct Ranked {
@@ -80,6 +95,19 @@ impl Ranked {
             .cmp(&crossing(b))
             .then_with(|| b.risk.total_cmp(&a.risk))
             .then_with(|| a.row.serial.cmp(&b.row.serial))
+    }
+
+    fn line(&self) -> csv::FleetLine {
+        csv::FleetLine {
+            serial: self.row.serial.clone(),
+            axis: self.row.axis.clone(),
+            latest: self.row.latest,
+            forecast_at_horizon: self.at_horizon,
+            grade: self.row.grade,
+            trend_a: self.row.a,
+            first_step_over_threshold: self.first_crossing.map(|i| i as i64),
+            risk: self.risk,
+        }
     }
 
     fn json(&self) -> Value {

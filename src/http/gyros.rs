@@ -3,15 +3,17 @@
 
 use axum::Json;
 use axum::extract::{Path, RawQuery, State};
-use axum::http::{StatusCode, header};
+use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
 use super::cache::cached;
+use super::negotiate::{self, Representation};
 use super::params::{Query, check_serial, rfc3339};
 use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
+use crate::export::csv;
 use crate::fit::Term;
 use crate::grey::{self, ForecastRequest};
 use crate::storage::{FramePoint, JobParams, Store};
@@ -127,21 +129,71 @@ pub async fn coefficients(
     State(state): State<AppState>,
     Path(serial): Path<String>,
     RawQuery(raw): RawQuery,
+    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    let key = format!("coefficients/{serial}?{}", raw.as_deref().unwrap_or(""));
+    let rep = Representation::of(&headers);
+    let key = format!(
+        "coefficients/{serial}.{}?{}",
+        rep.tag(),
+        raw.as_deref().unwrap_or("")
+    );
+    let filename = history_filename(&serial, raw.as_deref());
     let generation = state.store.generation();
     let cache = state.cache.clone();
-    cached(&cache, key, generation, JSON, || async move {
-        json_bytes(&coefficients_json(&state, &serial, raw.as_deref()).await?)
+    let content_type = match rep {
+        Representation::Json => JSON,
+        Representation::Csv => csv::CONTENT_TYPE,
+    };
+    let resp = cached(&cache, key, generation, content_type, || async move {
+        let (term, points, body) = coefficients_data(&state, &serial, raw.as_deref()).await?;
+        match rep {
+            Representation::Json => json_bytes(&body),
+            Representation::Csv => Ok(bytes::Bytes::from(csv::history_csv(
+                term,
+                &history_points(&points),
+            ))),
+        }
     })
-    .await
+    .await?;
+    Ok(negotiate::finish(resp, rep, &filename))
 }
 
-async fn coefficients_json(
+/// `SERIAL_coefficients[_AXIS]_COEF.csv`, from the query as given.
+fn history_filename(serial: &str, raw: Option<&str>) -> String {
+    let mut axis = None;
+    let mut coef = "N".to_string();
+    for (k, v) in form_urlencoded::parse(raw.unwrap_or("").as_bytes()) {
+        match k.as_ref() {
+            "axis" => axis = Some(v.to_string()),
+            "coef" => coef = v.to_string(),
+            _ => {}
+        }
+    }
+    let stem = match axis {
+        Some(a) => format!("{serial}_coefficients_{a}_{coef}"),
+        None => format!("{serial}_coefficients_{coef}"),
+    };
+    csv::safe_filename(&stem)
+}
+
+fn history_points(points: &[FramePoint]) -> Vec<csv::HistoryPoint> {
+    points
+        .iter()
+        .map(|p| csv::HistoryPoint {
+            t: rfc3339(p.t_us),
+            value: p.value,
+            run_id: p.run_id,
+            frame: p.frame,
+        })
+        .collect()
+}
+
+/// The history's coefficient, points, and JSON answer.
+async fn coefficients_data(
     state: &AppState,
     serial: &str,
     raw: Option<&str>,
-) -> Result<Value, ApiError> {
+) -> Result<(Term, Vec<FramePoint>, Value), ApiError> {
     let serial = check_serial(serial)?;
     let q = Query::parse(raw, &["axis", "coef", "from", "to"])?;
     let term = q.term()?;
@@ -149,13 +201,14 @@ async fn coefficients_json(
     let to = q.time_us("to")?;
     let axis = resolve_axis(&state.store, serial, &q).await?;
     let points = state.store.history(serial, &axis, term, from, to).await?;
-    Ok(json!({
+    let body = json!({
         "serial": serial,
         "axis": axis,
         "coefficient": term.name(),
         "unit": term.unit(),
         "points": points_json(&points),
-    }))
+    });
+    Ok((term, points, body))
 }
 
 const JSON: &str = "application/json";

@@ -8,6 +8,7 @@ mod cache;
 mod fleet;
 mod gyros;
 mod jobs;
+mod negotiate;
 pub mod ops;
 pub mod params;
 pub mod problem;

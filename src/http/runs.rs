@@ -2,14 +2,16 @@
 
 use axum::Json;
 use axum::extract::State;
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
-use super::params::PathId;
+use super::negotiate::{self, Representation};
+use super::params::{PathId, rfc3339};
 use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
+use crate::export::csv;
 use crate::worker::refresh_forecasts;
 
 pub async fn get(
@@ -27,25 +29,48 @@ pub async fn get(
     Ok(Json(v))
 }
 
-/// The analysis JSON exactly as `gyrocast analyze` prints it.
+/// The analysis JSON exactly as `gyrocast analyze` prints it, or (for
+/// `Accept: text/csv`) its frames as CSV, timed like the coefficient
+/// history.
 pub async fn analysis(
     State(state): State<AppState>,
     PathId(id): PathId,
+    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    if state.store.run(id).await?.is_none() {
-        return Err(ApiError::NotFound(format!("no run {id}")));
-    }
+    let rep = Representation::of(&headers);
+    let run = state
+        .store
+        .run(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
     let json = state.store.analysis_json(id).await?.ok_or_else(|| {
         ApiError::NotFound(format!(
             "run {id} has no analysis yet: its job has not succeeded"
         ))
     })?;
-    let mut resp = json.into_response();
-    resp.headers_mut().insert(
-        header::CONTENT_TYPE,
-        HeaderValue::from_static("application/json"),
-    );
-    Ok(resp)
+    let resp = match rep {
+        Representation::Json => {
+            let mut resp = json.into_response();
+            resp.headers_mut().insert(
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("application/json"),
+            );
+            resp
+        }
+        Representation::Csv => {
+            let frames = csv::AnalysisFrames::from_json(&json).map_err(|e| {
+                tracing::error!(run = id, error = %e, "stored analysis does not parse");
+                ApiError::Internal
+            })?;
+            let started_us = run.started_us;
+            csv::analysis_csv(&frames, |centre_s| {
+                rfc3339(started_us + (centre_s * 1e6).round() as i64)
+            })
+            .into_response()
+        }
+    };
+    let filename = csv::safe_filename(&format!("run-{id}-analysis"));
+    Ok(negotiate::finish(resp, rep, &filename))
 }
 
 pub async fn delete(

@@ -1,0 +1,220 @@
+//! `gyrocast upload`: sends a recording to a running server (the file is
+//! streamed, never read whole), prints the server's JSON answer and, with
+//! `--wait`, follows the job to its end. Server errors are RFC 9457
+//! problems; their `detail` is what the user sees.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+use reqwest::header::{AUTHORIZATION, CONTENT_LENGTH, CONTENT_TYPE};
+use serde_json::Value;
+
+use super::{CliError, input, print_json, progress};
+use crate::recording::Format;
+
+/// Time between two polls of a job.
+const POLL_EVERY: Duration = Duration::from_millis(200);
+
+#[derive(Debug, Args)]
+pub struct UploadArgs {
+    /// Recording to upload: CSV with a header row, or raw little-endian binary.
+    pub file: PathBuf,
+    /// Serial number of the gyro.
+    #[arg(long)]
+    pub serial: String,
+    /// Base URL of the server.
+    #[arg(long, env = "GYROCAST_SERVER", default_value = "http://127.0.0.1:8080")]
+    pub server: String,
+    /// API key, sent as `Authorization: Bearer`.
+    #[arg(long, env = "GYROCAST_KEY", hide_env_values = true)]
+    pub key: Option<String>,
+    /// Wait for the analysis job to finish; exit non-zero if it fails.
+    #[arg(long)]
+    pub wait: bool,
+    /// Sample rate, Hz.
+    #[arg(long)]
+    pub rate: String,
+    /// What each sample is: rate, increment or angle.
+    #[arg(long = "input")]
+    pub kind: String,
+    /// Unit of the samples (see `gyrocast analyze --help`).
+    #[arg(long)]
+    pub unit: String,
+    /// File format: csv, f64le, f32le or i32le [default: from the extension, else csv].
+    #[arg(long)]
+    pub format: Option<String>,
+    /// Interleaved axes in a binary file.
+    #[arg(long)]
+    pub axes: Option<String>,
+    /// Multiplies every sample.
+    #[arg(long)]
+    pub scale: Option<String>,
+    /// Frame length of the dynamic Allan variance, s.
+    #[arg(long)]
+    pub frame_s: Option<String>,
+    /// A label stored with the run.
+    #[arg(long)]
+    pub label: Option<String>,
+}
+
+impl UploadArgs {
+    /// The format sent: the flag, else the file's extension.
+    fn format(&self) -> Result<Format, CliError> {
+        match &self.format {
+            Some(f) => f
+                .parse()
+                .map_err(|e: crate::recording::RecordingError| CliError::Flag {
+                    flag: "format",
+                    message: e.to_string(),
+                }),
+            None => Ok(input::format_from_extension(&self.file)),
+        }
+    }
+
+    /// The upload's query parameters.
+    fn query(&self, format: Format) -> Vec<(&'static str, String)> {
+        let mut q = vec![
+            ("sample_rate_hz", self.rate.clone()),
+            ("input", self.kind.clone()),
+            ("unit", self.unit.clone()),
+            ("format", format.to_string()),
+        ];
+        for (name, value) in [
+            ("axes", &self.axes),
+            ("scale", &self.scale),
+            ("frame_s", &self.frame_s),
+            ("label", &self.label),
+        ] {
+            if let Some(v) = value {
+                q.push((name, v.clone()));
+            }
+        }
+        q
+    }
+}
+
+pub fn run(args: &UploadArgs) -> Result<(), CliError> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| CliError::Output(e.to_string()))?;
+    runtime.block_on(upload(args))
+}
+
+async fn upload(args: &UploadArgs) -> Result<(), CliError> {
+    let format = args.format()?;
+    let content_type = match format {
+        Format::Csv => "text/csv",
+        _ => "application/octet-stream",
+    };
+    let base = args.server.trim_end_matches('/').to_string();
+    let io_err = |source| CliError::Io {
+        path: args.file.clone(),
+        source,
+    };
+    let file = tokio::fs::File::open(&args.file).await.map_err(io_err)?;
+    let len = file.metadata().await.map_err(io_err)?.len();
+    let client = reqwest::Client::new();
+    let serial = form_urlencoded::byte_serialize(args.serial.as_bytes()).collect::<String>();
+    let mut req = client
+        .post(format!("{base}/v1/gyros/{serial}/runs"))
+        .query(&args.query(format))
+        .header(CONTENT_TYPE, content_type)
+        .header(CONTENT_LENGTH, len)
+        .body(reqwest::Body::from(file));
+    if let Some(key) = &args.key {
+        req = req.header(AUTHORIZATION, format!("Bearer {key}"));
+    }
+    let answer = json_answer(req.send().await).await?;
+    print_json(&answer)?;
+    if !args.wait {
+        return Ok(());
+    }
+    let Some(job_id) = answer["job"]["id"].as_i64() else {
+        return Err(CliError::Remote(
+            "the server's answer names no job to wait for".into(),
+        ));
+    };
+    let job = wait_job(&client, &base, args.key.as_deref(), job_id).await?;
+    print_json(&job)?;
+    match job["status"].as_str() {
+        Some("succeeded") => Ok(()),
+        other => Err(CliError::JobFailed {
+            id: job_id,
+            status: other.unwrap_or("unknown").to_string(),
+            detail: job["error"]["detail"]
+                .as_str()
+                .map(|d| format!(": {d}"))
+                .unwrap_or_default(),
+        }),
+    }
+}
+
+/// Polls `GET /v1/jobs/{id}` until the job is final, showing its progress.
+async fn wait_job(
+    client: &reqwest::Client,
+    base: &str,
+    key: Option<&str>,
+    id: i64,
+) -> Result<Value, CliError> {
+    let bar = progress::bar(progress::FRACTION_STEPS, &format!("job {id}"));
+    let result = loop {
+        let mut req = client.get(format!("{base}/v1/jobs/{id}"));
+        if let Some(key) = key {
+            req = req.header(AUTHORIZATION, format!("Bearer {key}"));
+        }
+        let job = match json_answer(req.send().await).await {
+            Ok(job) => job,
+            Err(e) => break Err(e),
+        };
+        if let Some(p) = job["progress"].as_f64() {
+            progress::set_fraction(&bar, p);
+        }
+        if matches!(
+            job["status"].as_str(),
+            Some("succeeded" | "failed" | "canceled")
+        ) {
+            break Ok(job);
+        }
+        tokio::time::sleep(POLL_EVERY).await;
+    };
+    bar.finish_and_clear();
+    result
+}
+
+/// The JSON of a successful answer; a problem's `detail` otherwise.
+async fn json_answer(sent: Result<reqwest::Response, reqwest::Error>) -> Result<Value, CliError> {
+    let resp = sent.map_err(|e| CliError::Remote(transport_message(&e)))?;
+    let status = resp.status();
+    let text = resp
+        .text()
+        .await
+        .map_err(|e| CliError::Remote(transport_message(&e)))?;
+    let body: Option<Value> = serde_json::from_str(&text).ok();
+    if status.is_success() {
+        return body
+            .ok_or_else(|| CliError::Remote(format!("the server answered {status} with no JSON")));
+    }
+    let detail = body
+        .as_ref()
+        .and_then(|b| b["detail"].as_str())
+        .map(str::to_string)
+        .unwrap_or_else(|| text.chars().take(200).collect());
+    Err(CliError::Api {
+        status: status.as_u16(),
+        detail,
+    })
+}
+
+/// A transport error with its causes (connection refused, ...).
+fn transport_message(e: &reqwest::Error) -> String {
+    let mut message = e.to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        source = s.source();
+    }
+    message
+}
