@@ -10,6 +10,7 @@ mod dashboard;
 mod fleet;
 mod gyros;
 mod jobs;
+mod negotiate;
 pub mod ops;
 pub mod params;
 pub mod problem;
