@@ -166,7 +166,8 @@ fn cases() -> Vec<Case> {
             "sample_rate_hz=100&input=rate&unit=arcsec",
             "text/csv",
             csv(300),
-            bad,
+            // Valid on their own, not together: 422.
+            data,
             &["parameter unit", "rate"],
         ),
         case(
@@ -210,7 +211,8 @@ fn cases() -> Vec<Case> {
             "sample_rate_hz=100&input=increment&unit=arcsec&axes=3",
             "application/octet-stream",
             f64le(300),
-            bad,
+            // Valid on their own, not together: 422.
+            data,
             &["parameter format", "required"],
         ),
         case(
@@ -218,7 +220,8 @@ fn cases() -> Vec<Case> {
             "sample_rate_hz=100&input=increment&unit=arcsec&format=f64le",
             "text/csv",
             csv(300),
-            bad,
+            // Valid on their own, not together: 422.
+            data,
             &["parameter format", "text/csv"],
         ),
         case(
