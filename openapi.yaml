@@ -296,6 +296,25 @@ paths:
             minLength: 1
             maxLength: 200
             pattern: '^[^\x00-\x1F\x7F-\x9F]+$'
+        - name: callback_url
+          in: query
+          description: |
+            LIMS webhook: when the job ends (succeeded, failed or canceled)
+            its result summary is POSTed here as JSON, signed with
+            HMAC-SHA256 (`X-Gyrocast-Signature: sha256=<hex>`, plus
+            `X-Gyrocast-Delivery` and `X-Gyrocast-Event: job.finished`),
+            retried with exponential backoff until a 2xx answer (at most 10
+            attempts). An absolute `http://` URL of at most 2000 characters
+            without control characters; `https://` is refused (400): put a
+            TLS-terminating proxy in front of the receiver. Every new job of
+            a multipart batch gets it; an upload answered 200 (already
+            stored) creates no job and so no callback.
+          schema:
+            type: string
+            format: uri
+            minLength: 8
+            maxLength: 2000
+            pattern: '^[hH][tT][tT][pP]://[^\x00-\x1F\x7F-\x9F]+$'
         - name: Idempotency-Key
           in: header
           description: |
@@ -1233,6 +1252,42 @@ components:
         created_at: {$ref: '#/components/schemas/Time'}
         started_at: {$ref: '#/components/schemas/NullableTime'}
         finished_at: {$ref: '#/components/schemas/NullableTime'}
+        callback:
+          description: The job's LIMS webhook (only in `GET /v1/jobs/{id}`); null when the upload gave no `callback_url`.
+          anyOf:
+            - $ref: '#/components/schemas/Callback'
+            - type: 'null'
+      additionalProperties: false
+    Callback:
+      type: object
+      required: [url, state, delivery_id, attempts]
+      properties:
+        url: {type: string, maxLength: 2000}
+        state:
+          type: string
+          enum: [pending, delivered, failed]
+          description: pending until a 2xx answer (also while the job runs); failed after the last attempt.
+        delivery_id:
+          type: [string, 'null']
+          description: The `X-Gyrocast-Delivery` header, the same on every retry; null until the job ends.
+        attempts:
+          type: array
+          items: {$ref: '#/components/schemas/DeliveryAttempt'}
+      additionalProperties: false
+    DeliveryAttempt:
+      type: object
+      required: [at, status, error, duration_ms]
+      properties:
+        at: {$ref: '#/components/schemas/Time'}
+        status:
+          type: [integer, 'null']
+          minimum: 100
+          maximum: 599
+          description: The receiver's HTTP status; null when no answer came.
+        error:
+          type: [string, 'null']
+          description: Why the attempt did not count as delivered (non-2xx status, connection refused, timeout).
+        duration_ms: {type: integer, minimum: 0}
       additionalProperties: false
     JobList:
       type: object

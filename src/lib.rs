@@ -25,6 +25,9 @@
 //!
 //! [`chart`] renders the Allan, per-frame and forecast charts as SVG
 //! strings; it is pure like the analysis modules.
+//! [`webhook`] holds the pure parts of LIMS webhooks (signature, retry
+//! schedule, payload); storage and the worker make them durable and send
+//! them.
 
 pub mod allan;
 pub mod analysis;
@@ -40,4 +43,5 @@ pub mod server;
 pub mod simulate;
 pub mod storage;
 pub mod wavelet;
+pub mod webhook;
 pub mod worker;

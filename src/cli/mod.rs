@@ -9,6 +9,7 @@ mod input;
 mod keys;
 mod serve;
 mod simulate;
+mod webhook_secret;
 
 use clap::{Parser, Subcommand};
 
@@ -41,6 +42,8 @@ pub enum Command {
     Backup(backup::BackupArgs),
     /// Create, list and revoke API keys.
     Keys(keys::KeysArgs),
+    /// Print the webhook signing secret kept in the database (generating it if absent).
+    WebhookSecret(webhook_secret::WebhookSecretArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -53,6 +56,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Simulate(args)) => simulate::run(&args),
         Some(Command::Backup(args)) => backup::run(&args),
         Some(Command::Keys(args)) => keys::run(&args),
+        Some(Command::WebhookSecret(args)) => webhook_secret::run(&args),
     }
 }
 

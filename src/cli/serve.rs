@@ -50,6 +50,30 @@ pub struct ServeArgs {
     /// finish before jobs go back to the queue and connections close, s.
     #[arg(long, env = "GYROCAST_SHUTDOWN_GRACE_S", default_value_t = 20.0)]
     pub shutdown_grace_s: f64,
+    /// HMAC-SHA256 key of webhook signatures (`X-Gyrocast-Signature`)
+    /// [default: a secret generated at first start and kept in the
+    /// database; print it with `gyrocast webhook-secret`].
+    #[arg(long, env = "GYROCAST_WEBHOOK_SECRET", hide_env_values = true)]
+    pub webhook_secret: Option<String>,
+    /// Longest time one webhook POST may take, s.
+    #[arg(long, env = "GYROCAST_WEBHOOK_TIMEOUT_S", default_value_t = 10.0)]
+    pub webhook_timeout_s: f64,
+    /// First webhook retry delay, ms (doubles per attempt, capped at 5 min).
+    #[arg(
+        long,
+        env = "GYROCAST_WEBHOOK_BACKOFF_MS",
+        default_value_t = 1000,
+        hide = true
+    )]
+    pub webhook_backoff_ms: u64,
+    /// Webhook attempts before a delivery fails for good.
+    #[arg(
+        long,
+        env = "GYROCAST_WEBHOOK_MAX_ATTEMPTS",
+        default_value_t = 10,
+        hide = true
+    )]
+    pub webhook_max_attempts: u32,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GYROCAST_LOG_JSON")]
     pub log_json: bool,
@@ -97,6 +121,18 @@ impl ServeArgs {
                 message: "must be at least 1".into(),
             });
         }
+        if self.webhook_secret.as_deref() == Some("") {
+            return Err(CliError::Flag {
+                flag: "webhook-secret",
+                message: "must not be empty".into(),
+            });
+        }
+        if self.webhook_backoff_ms == 0 || self.webhook_max_attempts == 0 {
+            return Err(CliError::Flag {
+                flag: "webhook-backoff-ms",
+                message: "the backoff and the attempts must be at least 1".into(),
+            });
+        }
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
             addr: self.addr.clone(),
@@ -115,6 +151,13 @@ impl ServeArgs {
                 ..defaults.connections
             },
             max_db_bytes: self.max_db_mib.map(|m| m.saturating_mul(1024 * 1024)),
+            webhook_secret: self.webhook_secret.clone(),
+            webhook_backoff: crate::webhook::Backoff {
+                base: Duration::from_millis(self.webhook_backoff_ms),
+                max_attempts: self.webhook_max_attempts,
+                ..defaults.webhook_backoff
+            },
+            webhook_timeout: seconds("webhook-timeout-s", self.webhook_timeout_s)?,
         })
     }
 }

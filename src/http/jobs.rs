@@ -1,4 +1,5 @@
-//! `GET /v1/jobs`, `GET /v1/jobs/{id}`, `POST /v1/jobs/{id}/cancel`.
+//! `GET /v1/jobs`, `GET /v1/jobs/{id}` (with its webhook `callback`),
+//! `POST /v1/jobs/{id}/cancel`.
 
 use axum::Json;
 use axum::extract::{RawQuery, State};
@@ -19,7 +20,10 @@ pub async fn get(
         .job(id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))?;
-    Ok(Json(views::job(&job)))
+    let callback = state.store.job_callback(id).await?;
+    let mut body = views::job(&job);
+    body["callback"] = views::callback(callback.as_ref());
+    Ok(Json(body))
 }
 
 pub async fn list(

@@ -1,7 +1,8 @@
 //! `POST /v1/gyros/{serial}/runs`: a recording (CSV, raw binary, or a
 //! multipart batch of them) is streamed through the parser off the async
 //! threads, validated completely, and only then stored with its job in one
-//! transaction. A rejected upload leaves nothing behind.
+//! transaction. A rejected upload leaves nothing behind. An optional
+//! `callback_url` is kept with every new job of the upload (LIMS webhook).
 
 use axum::body::Body;
 use axum::extract::{FromRequest, Multipart, Path, RawQuery, Request, State};
@@ -31,6 +32,7 @@ const PARAMS: &[&str] = &[
     "frame_s",
     "started_at",
     "label",
+    "callback_url",
 ];
 const MAX_LABEL_CHARS: usize = 200;
 
@@ -46,6 +48,8 @@ struct UploadSpec {
     frame_s: f64,
     started_us: i64,
     label: Option<String>,
+    /// LIMS webhook: where the job's result is POSTed when it ends.
+    callback_url: Option<String>,
 }
 
 impl UploadSpec {
@@ -73,7 +77,16 @@ impl UploadSpec {
                 format!("at most {MAX_LABEL_CHARS} characters, no control characters"),
             ));
         }
+        let callback_url = q
+            .text("callback_url")
+            .map(|u| {
+                crate::webhook::validate_callback_url(u)
+                    .map(|_| u.to_string())
+                    .map_err(|e| ApiError::param("callback_url", e.to_string()))
+            })
+            .transpose()?;
         Ok(UploadSpec {
+            callback_url,
             sample_rate_hz,
             kind,
             unit,
@@ -480,6 +493,7 @@ impl Parsed {
             samples: encode_samples(&self.rec.axes),
             body_bytes: self.body_bytes as i64,
             started_us: spec.started_us,
+            callback_url: spec.callback_url.clone(),
         }
     }
 }

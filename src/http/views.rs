@@ -3,7 +3,7 @@
 use serde_json::{Value, json};
 
 use super::params::rfc3339;
-use crate::storage::{JobRecord, RunRecord};
+use crate::storage::{CallbackRecord, JobRecord, RunRecord};
 
 pub fn job(j: &JobRecord) -> Value {
     let error = j
@@ -47,5 +47,21 @@ pub fn run(r: &RunRecord) -> Value {
         "created_at": rfc3339(r.created_us),
         "analysed": r.analysed,
         "units": {"sample_rate_hz": "Hz", "duration_s": "s", "frame_s": "s", "body_bytes": "bytes"},
+    })
+}
+
+/// The `callback` of a job: its URL, delivery state and every attempt.
+pub fn callback(c: Option<&CallbackRecord>) -> Value {
+    let Some(c) = c else { return Value::Null };
+    json!({
+        "url": c.url,
+        "state": c.state,
+        "delivery_id": c.delivery_id,
+        "attempts": c.attempts.iter().map(|a| json!({
+            "at": rfc3339(a.at_us),
+            "status": a.http_status,
+            "error": a.error,
+            "duration_ms": a.duration_ms,
+        })).collect::<Vec<_>>(),
     })
 }

@@ -1,7 +1,8 @@
 //! Start-up and shutdown of the service: open the database (applying
 //! migrations), take the instance lock, recover jobs a crash left behind,
 //! bind the listener (port 0 for tests), then serve HTTP and run the
-//! workers side by side until shutdown, draining within a bounded time.
+//! workers (and the webhook sender) side by side until shutdown, draining
+//! within a bounded time.
 
 mod connections;
 
@@ -17,7 +18,8 @@ use tokio::sync::{Notify, watch};
 use crate::http::{self, AppState, AuthPolicy, Limits};
 use crate::metrics::Metrics;
 use crate::storage::{Store, StoreError};
-use crate::worker::{self, WorkerConfig};
+use crate::webhook::Backoff;
+use crate::worker::{self, DeliveryConfig, WorkerConfig};
 
 pub use connections::ConnectionLimits;
 
@@ -47,6 +49,13 @@ pub struct ServeConfig {
     /// Cap on the database size, bytes (writes past it fail as on a full
     /// disk).
     pub max_db_bytes: Option<u64>,
+    /// HMAC key of webhook signatures; `None` uses the one kept in the
+    /// database (generated at first start).
+    pub webhook_secret: Option<String>,
+    /// Retry schedule of webhook deliveries.
+    pub webhook_backoff: Backoff,
+    /// Longest time one webhook POST may take.
+    pub webhook_timeout: Duration,
 }
 
 impl Default for ServeConfig {
@@ -65,6 +74,9 @@ impl Default for ServeConfig {
             body_idle_timeout: Duration::from_secs(30),
             connections: ConnectionLimits::default(),
             max_db_bytes: None,
+            webhook_secret: None,
+            webhook_backoff: Backoff::default(),
+            webhook_timeout: Duration::from_secs(10),
         }
     }
 }
@@ -107,6 +119,8 @@ pub struct Application {
     worker: WorkerConfig,
     grace: Duration,
     connections: ConnectionLimits,
+    /// `None` on a read-only database (nothing can be recorded).
+    deliveries: Option<DeliveryConfig>,
     _lock: Option<File>,
 }
 
@@ -166,6 +180,27 @@ impl Application {
                 config.addr, config.db
             )));
         }
+        let deliveries = if store.is_read_only() {
+            None
+        } else {
+            let secret = match &config.webhook_secret {
+                Some(s) if s.is_empty() => {
+                    return Err(ServerError::Config("the webhook secret is empty".into()));
+                }
+                Some(s) => s.clone(),
+                None => store.webhook_secret().await?,
+            };
+            Some(DeliveryConfig {
+                secret: Arc::new(secret),
+                backoff: config.webhook_backoff,
+                timeout: config.webhook_timeout,
+                poll: config
+                    .webhook_backoff
+                    .base
+                    .clamp(Duration::from_millis(20), Duration::from_millis(500)),
+                concurrency: 8,
+            })
+        };
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers)
             .thread_name(|i| format!("gyrocast-analysis-{i}"))
@@ -198,6 +233,7 @@ impl Application {
             },
             grace: config.shutdown_grace,
             connections: config.connections,
+            deliveries,
             _lock: lock,
         })
     }
@@ -229,6 +265,15 @@ impl Application {
                 self.grace,
             ))
         });
+        // Webhooks: a task of their own with their own client, so a slow
+        // receiver never holds up an analysis.
+        let deliveries = self.deliveries.clone().map(|config| {
+            tokio::spawn(worker::run_deliveries(
+                self.state.store.clone(),
+                config,
+                stop_rx.clone(),
+            ))
+        });
         let store = self.state.store.clone();
         let app = http::router(self.state);
         let serve = connections::serve(
@@ -248,6 +293,11 @@ impl Application {
         serve.await;
         if let Some(workers) = workers {
             let _ = workers.await;
+        }
+        if let Some(deliveries) = deliveries
+            && let Ok(Err(e)) = deliveries.await
+        {
+            tracing::warn!(error = %e, "webhook deliveries did not run");
         }
         store.close().await;
         Ok(())

@@ -1,10 +1,12 @@
 //! The durable job queue: atomic claims with leases kept alive by a
 //! heartbeat, retries up to a maximum number of attempts, cancellation,
-//! and batches.
+//! and batches. Every path that makes a job final also creates its webhook
+//! delivery (when it has a callback URL) in the same transaction.
 
 use serde::{Deserialize, Serialize};
 use sqlx::{Sqlite, Transaction};
 
+use super::deliveries::enqueue_delivery;
 use super::frames::FrameRow;
 use super::records::{BatchRecord, JOB_COLUMNS, JobRecord, JobStatus};
 use super::{Store, StoreError, now_us};
@@ -47,16 +49,18 @@ pub(super) async fn insert_job(
     params_json: &str,
     max_attempts: i64,
     now: i64,
+    callback_url: Option<&str>,
 ) -> Result<i64, StoreError> {
     Ok(sqlx::query_scalar(
-        "INSERT INTO jobs (run_id, batch_id, status, params_json, max_attempts, created_us) \
-         VALUES (?1, ?2, 'queued', ?3, ?4, ?5) RETURNING id",
+        "INSERT INTO jobs (run_id, batch_id, status, params_json, max_attempts, created_us, callback_url) \
+         VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6) RETURNING id",
     )
     .bind(run_id)
     .bind(batch_id)
     .bind(params_json)
     .bind(max_attempts)
     .bind(now)
+    .bind(callback_url)
     .fetch_one(&mut **tx)
     .await?)
 }
@@ -119,7 +123,18 @@ impl Store {
                 .await?;
         let mut ids = Vec::with_capacity(jobs.len());
         for (run_id, params) in jobs {
-            ids.push(insert_job(&mut tx, *run_id, Some(batch), params, max_attempts, now).await?);
+            ids.push(
+                insert_job(
+                    &mut tx,
+                    *run_id,
+                    Some(batch),
+                    params,
+                    max_attempts,
+                    now,
+                    None,
+                )
+                .await?,
+            );
         }
         tx.commit().await?;
         Ok((batch, ids))
@@ -237,6 +252,7 @@ impl Store {
             .bind(run_id)
             .execute(&mut *tx)
             .await?;
+        enqueue_delivery(&mut tx, job_id).await?;
         tx.commit().await?;
         self.bump_generation();
         Ok(true)
@@ -251,7 +267,8 @@ impl Store {
         error_json: &str,
         retry: bool,
     ) -> Result<(), StoreError> {
-        sqlx::query(
+        let mut tx = self.pool.begin().await?;
+        let done = sqlx::query(
             "UPDATE jobs SET status = CASE WHEN ?1 AND attempts < max_attempts THEN 'queued' ELSE 'failed' END, \
              finished_us = CASE WHEN ?1 AND attempts < max_attempts THEN NULL ELSE ?2 END, \
              error_json = ?3, lease_owner = NULL, lease_until_us = NULL \
@@ -262,8 +279,12 @@ impl Store {
         .bind(error_json)
         .bind(job_id)
         .bind(owner)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
+        if done.rows_affected() == 1 {
+            enqueue_delivery(&mut tx, job_id).await?;
+        }
+        tx.commit().await?;
         Ok(())
     }
 
@@ -286,23 +307,28 @@ impl Store {
     /// or fails them when they have used every attempt. Returns how many.
     pub async fn requeue_expired(&self) -> Result<u64, StoreError> {
         let now = now_us();
-        let failed = sqlx::query(
+        let mut tx = self.pool.begin().await?;
+        let failed: Vec<i64> = sqlx::query_scalar(
             "UPDATE jobs SET status = 'failed', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL, \
              error_json = json_object('type', 'lease_expired', 'detail', \
                'the worker stopped heartbeating on every attempt (' || attempts || ' of ' || max_attempts || ')') \
-             WHERE status = 'running' AND lease_until_us < ?1 AND attempts >= max_attempts",
+             WHERE status = 'running' AND lease_until_us < ?1 AND attempts >= max_attempts RETURNING id",
         )
         .bind(now)
-        .execute(&self.pool)
+        .fetch_all(&mut *tx)
         .await?;
+        for id in &failed {
+            enqueue_delivery(&mut tx, *id).await?;
+        }
         let requeued = sqlx::query(
             "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_until_us = NULL \
              WHERE status = 'running' AND lease_until_us < ?1",
         )
         .bind(now)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
-        Ok(failed.rows_affected() + requeued.rows_affected())
+        tx.commit().await?;
+        Ok(failed.len() as u64 + requeued.rows_affected())
     }
 
     /// At start-up, when this process holds the instance lock and so no
@@ -311,16 +337,19 @@ impl Store {
     /// attempt; a job interrupted `max_interruptions` times fails instead.
     pub async fn recover_orphans(&self, max_interruptions: i64) -> Result<u64, StoreError> {
         let mut tx = self.pool.begin().await?;
-        let failed = sqlx::query(
+        let failed: Vec<i64> = sqlx::query_scalar(
             "UPDATE jobs SET status = 'failed', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL, \
              interruptions = interruptions + 1, error_json = json_object('type', 'interrupted', 'detail', \
                'the server stopped while running this job ' || (interruptions + 1) || ' times') \
-             WHERE status = 'running' AND interruptions + 1 >= ?2",
+             WHERE status = 'running' AND interruptions + 1 >= ?2 RETURNING id",
         )
         .bind(now_us())
         .bind(max_interruptions)
-        .execute(&mut *tx)
+        .fetch_all(&mut *tx)
         .await?;
+        for id in &failed {
+            enqueue_delivery(&mut tx, *id).await?;
+        }
         let requeued = sqlx::query(
             "UPDATE jobs SET status = 'queued', attempts = MAX(attempts - 1, 0), interruptions = interruptions + 1, \
              lease_owner = NULL, lease_until_us = NULL WHERE status = 'running'",
@@ -328,7 +357,7 @@ impl Store {
         .execute(&mut *tx)
         .await?;
         tx.commit().await?;
-        Ok(failed.rows_affected() + requeued.rows_affected())
+        Ok(failed.len() as u64 + requeued.rows_affected())
     }
 
     /// On graceful shutdown: hands this owner's running jobs back to the
@@ -346,14 +375,19 @@ impl Store {
 
     /// Cancels a queued or running job; returns the job as it now is.
     pub async fn cancel(&self, job_id: i64) -> Result<Option<JobRecord>, StoreError> {
-        sqlx::query(
+        let mut tx = self.pool.begin().await?;
+        let done = sqlx::query(
             "UPDATE jobs SET status = 'canceled', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL \
              WHERE id = ?2 AND status IN ('queued', 'running')",
         )
         .bind(now_us())
         .bind(job_id)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
+        if done.rows_affected() == 1 {
+            enqueue_delivery(&mut tx, job_id).await?;
+        }
+        tx.commit().await?;
         self.job(job_id).await
     }
 }

@@ -1,12 +1,13 @@
 //! Durable state in one SQLite file: gyros, runs with their raw samples,
 //! the job queue, per-frame coefficients, cached forecasts and the digests
-//! of API keys.
+//! of API keys, webhook deliveries and the webhook secret.
 //!
 //! [`Store`] is the only way the service touches the database. Every write
 //! that must be atomic (an upload and its job; a result and its job's
 //! success) is one transaction here, so callers cannot get it half right.
 //! Queries are runtime-checked and every value is bound, never interpolated.
 
+mod deliveries;
 mod forecasts;
 mod frames;
 mod jobs;
@@ -25,6 +26,7 @@ use sqlx::sqlite::{
 };
 use thiserror::Error;
 
+pub use deliveries::{AttemptOutcome, CallbackRecord, DeliveryAttempt, DueDelivery};
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, JobParams};

@@ -27,6 +27,8 @@ pub struct NewRun {
     pub samples: Vec<u8>,
     pub body_bytes: i64,
     pub started_us: i64,
+    /// Where to POST the job's result when it ends (LIMS webhook).
+    pub callback_url: Option<String>,
 }
 
 /// What storing an upload did.
@@ -145,9 +147,16 @@ impl Store {
             .bind(now)
             .fetch_one(&mut *tx)
             .await?;
-            let job_id =
-                super::jobs::insert_job(&mut tx, run_id, batch_id, params_json, max_attempts, now)
-                    .await?;
+            let job_id = super::jobs::insert_job(
+                &mut tx,
+                run_id,
+                batch_id,
+                params_json,
+                max_attempts,
+                now,
+                run.callback_url.as_deref(),
+            )
+            .await?;
             stored.push((run_id, Some(job_id)));
         }
         tx.commit().await?;

@@ -2,9 +2,12 @@
 //! on the CPU pool (never on the async runtime's threads), keeps the lease
 //! alive with a heartbeat that also records progress, and writes the result
 //! and the job's success in one transaction. Panics become failed jobs.
+//! [`run_deliveries`] sends the LIMS webhooks of finished jobs.
 
+mod deliveries;
 mod results;
 mod runner;
 
+pub use deliveries::{DeliveryConfig, DeliveryError, run_deliveries};
 pub use results::{CACHED_HORIZON, DEFAULT_HORIZON, forecasts_for, frame_rows};
 pub use runner::{WorkerConfig, refresh_forecasts, run_workers};

@@ -1,0 +1,272 @@
+//! Durable webhook deliveries: a delivery is created in the transaction
+//! that makes its job final ([`enqueue_delivery`]), picked when due,
+//! and every attempt is recorded with its outcome and the next retry.
+//! Also the deployment's webhook secret, kept in `settings`.
+
+use sqlx::{Row, Sqlite, Transaction};
+
+use super::{Store, StoreError, now_us};
+use crate::webhook::{self, JobOutcome};
+
+/// A delivery waiting to be sent.
+#[derive(Debug, Clone)]
+pub struct DueDelivery {
+    pub id: i64,
+    pub delivery_id: String,
+    pub url: String,
+    pub event: String,
+    pub body: String,
+    /// Attempts made so far.
+    pub attempts: i64,
+}
+
+/// One attempt at a delivery.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeliveryAttempt {
+    pub at_us: i64,
+    pub http_status: Option<i64>,
+    pub error: Option<String>,
+    pub duration_ms: i64,
+}
+
+/// A job's callback as `GET /v1/jobs/{id}` shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CallbackRecord {
+    pub url: String,
+    /// pending, delivered or failed (pending also before the job ends).
+    pub state: String,
+    pub delivery_id: Option<String>,
+    pub attempts: Vec<DeliveryAttempt>,
+}
+
+/// How an attempt ended, to be recorded.
+#[derive(Debug, Clone)]
+pub struct AttemptOutcome {
+    pub at_us: i64,
+    pub http_status: Option<u16>,
+    pub error: Option<String>,
+    pub duration_ms: i64,
+    /// The receiver took it (any 2xx).
+    pub delivered: bool,
+    /// When to try again; `None` with `delivered` false gives up.
+    pub retry_at_us: Option<i64>,
+}
+
+const SECRET_SETTING: &str = "webhook_secret";
+
+/// Creates the `job.finished` delivery of `job_id` if the job is final and
+/// has a callback URL (once per job). Call inside the transaction that
+/// made the job final.
+pub(super) async fn enqueue_delivery(
+    tx: &mut Transaction<'_, Sqlite>,
+    job_id: i64,
+) -> Result<(), StoreError> {
+    let row = sqlx::query(
+        "SELECT j.id, j.run_id, r.serial, j.status, j.attempts, j.error_json, j.finished_us, \
+         j.callback_url, r.analysis_json FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = ?1",
+    )
+    .bind(job_id)
+    .fetch_optional(&mut **tx)
+    .await?;
+    let Some(row) = row else { return Ok(()) };
+    let Some(url) = row.try_get::<Option<String>, _>("callback_url")? else {
+        return Ok(());
+    };
+    let status: String = row.try_get("status")?;
+    if !matches!(status.as_str(), "succeeded" | "failed" | "canceled") {
+        return Ok(());
+    }
+    let serial: String = row.try_get("serial")?;
+    let error_json: Option<String> = row.try_get("error_json")?;
+    let analysis_json: Option<String> = row.try_get("analysis_json")?;
+    let body = webhook::build_payload(&JobOutcome {
+        job_id,
+        run_id: row.try_get("run_id")?,
+        serial: &serial,
+        status: &status,
+        attempts: row.try_get("attempts")?,
+        error_json: error_json.as_deref(),
+        finished_us: row.try_get("finished_us")?,
+        analysis_json: analysis_json.as_deref(),
+    });
+    let now = now_us();
+    let delivery_id = new_delivery_id(job_id, now);
+    sqlx::query(
+        "INSERT INTO deliveries (delivery_id, job_id, url, event, body, state, next_attempt_us, created_us) \
+         VALUES (?1, ?2, ?3, ?4, ?5, 'pending', ?6, ?6) ON CONFLICT(job_id, event) DO NOTHING",
+    )
+    .bind(delivery_id)
+    .bind(job_id)
+    .bind(url)
+    .bind(webhook::EVENT_JOB_FINISHED)
+    .bind(body)
+    .bind(now)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
+
+/// `d<job>-<random hex>`: unique, and the same on every retry.
+fn new_delivery_id(job_id: i64, now: i64) -> String {
+    use rand::TryRng;
+    let mut bytes = [0u8; 8];
+    let random = match rand::rngs::SysRng.try_fill_bytes(&mut bytes) {
+        Ok(()) => bytes.iter().map(|b| format!("{b:02x}")).collect::<String>(),
+        Err(_) => format!("{now:x}"),
+    };
+    format!("d{job_id}-{random}")
+}
+
+impl Store {
+    /// Pending deliveries due by `now_us`, oldest due first.
+    pub async fn due_deliveries(
+        &self,
+        now_us: i64,
+        limit: i64,
+    ) -> Result<Vec<DueDelivery>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT id, delivery_id, url, event, body, attempts FROM deliveries \
+             WHERE state = 'pending' AND next_attempt_us <= ?1 ORDER BY next_attempt_us, id LIMIT ?2",
+        )
+        .bind(now_us)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter()
+            .map(|r| {
+                Ok(DueDelivery {
+                    id: r.try_get("id")?,
+                    delivery_id: r.try_get("delivery_id")?,
+                    url: r.try_get("url")?,
+                    event: r.try_get("event")?,
+                    body: r.try_get("body")?,
+                    attempts: r.try_get("attempts")?,
+                })
+            })
+            .collect()
+    }
+
+    /// Records one attempt and the delivery's new state, in one transaction.
+    pub async fn record_attempt(
+        &self,
+        delivery: i64,
+        outcome: &AttemptOutcome,
+    ) -> Result<(), StoreError> {
+        let mut tx = self.pool.begin().await?;
+        let attempt: i64 = sqlx::query_scalar(
+            "UPDATE deliveries SET attempts = attempts + 1 WHERE id = ?1 RETURNING attempts",
+        )
+        .bind(delivery)
+        .fetch_one(&mut *tx)
+        .await?;
+        sqlx::query(
+            "INSERT INTO delivery_attempts (delivery_id, attempt, at_us, http_status, error, duration_ms) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+        )
+        .bind(delivery)
+        .bind(attempt)
+        .bind(outcome.at_us)
+        .bind(outcome.http_status.map(i64::from))
+        .bind(&outcome.error)
+        .bind(outcome.duration_ms)
+        .execute(&mut *tx)
+        .await?;
+        let (state, next, finished) = match (outcome.delivered, outcome.retry_at_us) {
+            (true, _) => ("delivered", None, Some(now_us())),
+            (false, Some(at)) => ("pending", Some(at), None),
+            (false, None) => ("failed", None, Some(now_us())),
+        };
+        sqlx::query(
+            "UPDATE deliveries SET state = ?1, next_attempt_us = COALESCE(?2, next_attempt_us), \
+             finished_us = ?3 WHERE id = ?4",
+        )
+        .bind(state)
+        .bind(next)
+        .bind(finished)
+        .bind(delivery)
+        .execute(&mut *tx)
+        .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    /// The callback of a job: `None` when it has no URL.
+    pub async fn job_callback(&self, job_id: i64) -> Result<Option<CallbackRecord>, StoreError> {
+        let url: Option<Option<String>> =
+            sqlx::query_scalar("SELECT callback_url FROM jobs WHERE id = ?1")
+                .bind(job_id)
+                .fetch_optional(&self.pool)
+                .await?;
+        let Some(url) = url.flatten() else {
+            return Ok(None);
+        };
+        let delivery: Option<(i64, String, String)> = sqlx::query_as(
+            "SELECT id, delivery_id, state FROM deliveries WHERE job_id = ?1 ORDER BY id DESC LIMIT 1",
+        )
+        .bind(job_id)
+        .fetch_optional(&self.pool)
+        .await?;
+        let Some((id, delivery_id, state)) = delivery else {
+            return Ok(Some(CallbackRecord {
+                url,
+                state: "pending".into(),
+                delivery_id: None,
+                attempts: Vec::new(),
+            }));
+        };
+        let attempts: Vec<(i64, Option<i64>, Option<String>, i64)> = sqlx::query_as(
+            "SELECT at_us, http_status, error, duration_ms FROM delivery_attempts \
+             WHERE delivery_id = ?1 ORDER BY attempt",
+        )
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(Some(CallbackRecord {
+            url,
+            state,
+            delivery_id: Some(delivery_id),
+            attempts: attempts
+                .into_iter()
+                .map(|(at_us, http_status, error, duration_ms)| DeliveryAttempt {
+                    at_us,
+                    http_status,
+                    error,
+                    duration_ms,
+                })
+                .collect(),
+        }))
+    }
+
+    /// The stored webhook secret, generated and kept on first use so it
+    /// survives restarts.
+    pub async fn webhook_secret(&self) -> Result<String, StoreError> {
+        if let Some(s) = self.stored_webhook_secret().await? {
+            return Ok(s);
+        }
+        let fresh = webhook::generate_secret(|b| {
+            use rand::TryRng;
+            rand::rngs::SysRng.try_fill_bytes(b).is_ok()
+        })
+        .ok_or_else(|| StoreError::Corrupt("no randomness for a webhook secret".into()))?;
+        sqlx::query(
+            "INSERT INTO settings (name, value) VALUES (?1, ?2) ON CONFLICT(name) DO NOTHING",
+        )
+        .bind(SECRET_SETTING)
+        .bind(&fresh)
+        .execute(&self.pool)
+        .await?;
+        self.stored_webhook_secret()
+            .await?
+            .ok_or_else(|| StoreError::Corrupt("webhook secret vanished".into()))
+    }
+
+    /// The stored webhook secret, if one was generated.
+    pub async fn stored_webhook_secret(&self) -> Result<Option<String>, StoreError> {
+        Ok(
+            sqlx::query_scalar("SELECT value FROM settings WHERE name = ?1")
+                .bind(SECRET_SETTING)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
+    }
+}
