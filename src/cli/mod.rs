@@ -12,6 +12,7 @@ mod progress;
 mod serve;
 mod simulate;
 mod upload;
+mod webhook_secret;
 
 use clap::{Parser, Subcommand};
 
@@ -46,6 +47,8 @@ pub enum Command {
     Keys(keys::KeysArgs),
     /// Upload a recording to a running server; --wait follows its job.
     Upload(upload::UploadArgs),
+    /// Print the webhook signing secret kept in the database (generating it if absent).
+    WebhookSecret(webhook_secret::WebhookSecretArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Backup(args)) => backup::run(&args),
         Some(Command::Keys(args)) => keys::run(&args),
         Some(Command::Upload(args)) => upload::run(&args),
+        Some(Command::WebhookSecret(args)) => webhook_secret::run(&args),
     }
 }
 
