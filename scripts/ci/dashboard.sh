@@ -104,5 +104,35 @@ for page in fleet gyro run; do
         echo "ok: no console errors on the $page page"
     fi
 done
+
+# The same pages on a server that requires keys, driven through the key
+# prompt by playwright-core (from the npm registry) over the same chromium.
+KPORT=$((PORT + 1))
+KBASE="http://127.0.0.1:$KPORT"
+KEY="$("$BIN" keys create --role read --label dashboard --db "sqlite://$WORK/k.db" 2>/dev/null)"
+WKEY="$("$BIN" keys create --role write --label seed --db "sqlite://$WORK/k.db" 2>/dev/null)"
+GYROCAST_LOG=warn "$BIN" serve --addr "127.0.0.1:$KPORT" --db "sqlite://$WORK/k.db" >"$WORK/kserver.log" 2>&1 &
+KSERVER_PID=$!
+for _ in $(seq 1 100); do curl -fsS "$KBASE/readyz" >/dev/null 2>&1 && break; sleep 0.1; done
+for day in 1 2; do
+    "$BIN" simulate --out "$WORK/k.f64le" --rate 100 --duration-s 600 --axes x --n 0.05 --seed "$day" >/dev/null
+    curl -fsS -o /dev/null -X POST -H "Authorization: Bearer $WKEY" -H 'Content-Type: application/octet-stream' \
+        --data-binary @"$WORK/k.f64le" \
+        "$KBASE/v1/gyros/SN-KEYED/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le&started_at=2026-03-0${day}T08:00:00Z"
+done
+for _ in $(seq 1 300); do
+    busy=$(curl -fsS -H "Authorization: Bearer $KEY" "$KBASE/v1/jobs?status=queued"; curl -fsS -H "Authorization: Bearer $KEY" "$KBASE/v1/jobs?status=running")
+    [[ "$busy" != *'"id"'* ]] && break
+    sleep 0.2
+done
+mkdir -p "$WORK/pw"
+cp scripts/ci/dashboard_keyed.mjs "$WORK/pw/"
+if (cd "$WORK/pw" && npm install --no-save --no-audit --no-fund --silent playwright-core@1 >/dev/null 2>&1); then
+    CHROMIUM="$CHROMIUM" node "$WORK/pw/dashboard_keyed.mjs" "$KBASE" "$KEY" "$OUT" || fail=1
+else
+    echo "FAILED: npm install playwright-core"; fail=1
+fi
+kill "$KSERVER_PID" 2>/dev/null || true
+
 ls -la "$OUT"/*.png 2>/dev/null || echo "(no screenshots were written)"
 exit "$fail"

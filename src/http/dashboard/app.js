@@ -16,16 +16,21 @@ function el(tag, attrs, ...children) {
   return e;
 }
 
+// One prompt at a time: requests refused together wait for the same key.
+let pendingKey = null;
 function askKey() {
-  return new Promise((resolve) => {
+  if (pendingKey) return pendingKey;
+  pendingKey = new Promise((resolve) => {
     const dialog = document.getElementById("keydialog");
     const form = document.getElementById("keyform");
     form.onsubmit = () => {
       sessionStorage.setItem(KEY, document.getElementById("keyinput").value.trim());
+      pendingKey = null;
       resolve();
     };
     dialog.showModal();
   });
+  return pendingKey;
 }
 
 async function api(path, accept) {
