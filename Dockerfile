@@ -23,6 +23,9 @@ COPY --from=build /src/target/release/gyrocast /usr/local/bin/gyrocast
 USER gyrocast
 WORKDIR /data
 VOLUME ["/data"]
+# Beyond loopback gyrocast requires an API key and will not start without
+# one. Make the first key on the volume before the first start:
+#   docker run --rm -v gyrocast-data:/data IMAGE keys create --role admin
 ENV GYROCAST_ADDR=0.0.0.0:8080 \
     GYROCAST_DB=sqlite:///data/gyrocast.db
 EXPOSE 8080
