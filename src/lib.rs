@@ -28,7 +28,8 @@
 //! analysis modules.
 //! [`webhook`] holds the pure parts of LIMS webhooks (signature, retry
 //! schedule, payload); storage and the worker make them durable and send
-//! them.
+//! them. [`auth`] holds API keys and roles without I/O; the store keeps the
+//! keys' digests and the HTTP layer checks each request against them.
 
 pub mod allan;
 pub mod analysis;
