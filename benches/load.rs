@@ -365,6 +365,8 @@ async fn main() {
         "  target (no errors but 503s, GET p99 < 100 ms, every acknowledged job succeeds): {}",
         if ok { "met" } else { "NOT met" }
     );
+    // exit() skips destructors: stop the server first, or it lives on.
+    drop(server);
     if !ok {
         std::process::exit(1);
     }
