@@ -1,7 +1,8 @@
 //! Twenty kill -9 of the real binary at random moments of mixed load
 //! (uploads of several sizes, GETs, running jobs). After every kill the
 //! database passes `PRAGMA integrity_check`; at the end every upload that
-//! was acknowledged is present and its job succeeded.
+//! was acknowledged is present and its job succeeded. The queue is
+//! bounded, so some uploads are refused with 503 and retried.
 
 mod common;
 
@@ -16,6 +17,16 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
 
 const KILLS: usize = 20;
+
+/// The server's `--max-queue`. Backpressure bounds the backlog the kills
+/// leave behind, so the final drain takes about the same time on any
+/// machine instead of growing with how fast the uploads happened to be.
+const MAX_QUEUE: &str = "40";
+
+/// The final drain fails only when no job finishes for this long.
+const STALL: Duration = Duration::from_secs(120);
+
+const SERVE_ARGS: [&str; 6] = ["--workers", "2", "--lease-s", "2", "--max-queue", MAX_QUEUE];
 
 /// A distinct f64le rate recording: `seconds` at 200 Hz on `axes` axes.
 fn recording(seed: u64, seconds: usize, axes: usize) -> Vec<u8> {
@@ -77,6 +88,8 @@ async fn uploader(base: String, first_seed: u64, acked: Arc<Mutex<BTreeMap<i64, 
             acked.lock().unwrap().insert(run, job);
         } else {
             assert_eq!(status, 503, "only documented 503s are expected: {v}");
+            // The queue is full (MAX_QUEUE): back off briefly, as a client would.
+            tokio::time::sleep(Duration::from_millis(50)).await;
         }
     }
 }
@@ -107,7 +120,7 @@ async fn twenty_kills_lose_no_acknowledged_upload_and_corrupt_nothing() {
     let acked = Arc::new(Mutex::new(BTreeMap::new()));
     let mut rng = ChaCha8Rng::seed_from_u64(20);
     for kill in 0..KILLS {
-        let server = ServerProcess::start(&db, &["--workers", "2", "--lease-s", "2"]);
+        let server = ServerProcess::start(&db, &SERVE_ARGS);
         let mut tasks = Vec::new();
         for u in 0..3 {
             let seed = (kill * 1000 + u * 100) as u64;
@@ -128,9 +141,10 @@ async fn twenty_kills_lose_no_acknowledged_upload_and_corrupt_nothing() {
     }
 
     // Restart once more and let the queue drain.
-    let server = ServerProcess::start(&db, &["--workers", "2", "--lease-s", "2"]);
+    let server = ServerProcess::start(&db, &SERVE_ARGS);
     let client = reqwest::Client::new();
-    let deadline = Instant::now() + Duration::from_secs(300);
+    let mut last_busy = usize::MAX;
+    let mut last_progress = Instant::now();
     loop {
         let v: Value = client
             .get(format!("{}/v1/jobs?limit=1000", server.base))
@@ -149,7 +163,14 @@ async fn twenty_kills_lose_no_acknowledged_upload_and_corrupt_nothing() {
         if busy == 0 {
             break;
         }
-        assert!(Instant::now() < deadline, "{busy} jobs still busy");
+        if busy < last_busy {
+            last_busy = busy;
+            last_progress = Instant::now();
+        }
+        assert!(
+            last_progress.elapsed() < STALL,
+            "{busy} jobs still busy and none finished for {STALL:?}"
+        );
         tokio::time::sleep(Duration::from_millis(200)).await;
     }
     let acked = acked.lock().unwrap().clone();
