@@ -1,7 +1,8 @@
 //! A small cache of rendered GET answers (histories, forecasts, charts),
-//! keyed by the request's path and query and tagged with the store's data
-//! generation: any new run, result or deletion makes every entry stale at
-//! once. Dashboards and LIMS polls ask the same questions again and again;
+//! keyed by the request's path and query and tagged with a data generation
+//! of the store: a gyro's histories and forecasts go stale when that gyro
+//! gets a new run, result or deletion, a run's charts on any change.
+//! Dashboards and LIMS polls ask the same questions again and again;
 //! this answers them without SQLite or a model fit.
 //!
 //! Concurrent misses of one key wait for a single computation instead of

@@ -140,7 +140,7 @@ pub async fn forecast(
     RawQuery(raw): RawQuery,
 ) -> Result<Response, ApiError> {
     let key = format!("forecast.svg/{serial}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.generation();
+    let generation = state.store.serial_generation(&serial);
     let cache = state.cache.clone();
     cached(
         &cache,

@@ -138,7 +138,7 @@ pub async fn coefficients(
         raw.as_deref().unwrap_or("")
     );
     let filename = history_filename(&serial, raw.as_deref());
-    let generation = state.store.generation();
+    let generation = state.store.serial_generation(&serial);
     let cache = state.cache.clone();
     let content_type = match rep {
         Representation::Json => JSON,
@@ -225,7 +225,7 @@ pub async fn forecast(
     RawQuery(raw): RawQuery,
 ) -> Result<Response, ApiError> {
     let key = format!("forecast/{serial}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.generation();
+    let generation = state.store.serial_generation(&serial);
     let cache = state.cache.clone();
     cached(&cache, key, generation, JSON, || async move {
         json_bytes(&forecast_json(&state, &serial, raw.as_deref()).await?)

@@ -130,7 +130,7 @@ impl Store {
         )
         .bind(now_us)
         .bind(limit)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter()
             .map(|r| {
@@ -195,7 +195,7 @@ impl Store {
         let url: Option<Option<String>> =
             sqlx::query_scalar("SELECT callback_url FROM jobs WHERE id = ?1")
                 .bind(job_id)
-                .fetch_optional(&self.pool)
+                .fetch_optional(&self.reads)
                 .await?;
         let Some(url) = url.flatten() else {
             return Ok(None);
@@ -204,7 +204,7 @@ impl Store {
             "SELECT id, delivery_id, state FROM deliveries WHERE job_id = ?1 ORDER BY id DESC LIMIT 1",
         )
         .bind(job_id)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.reads)
         .await?;
         let Some((id, delivery_id, state)) = delivery else {
             return Ok(Some(CallbackRecord {
@@ -219,7 +219,7 @@ impl Store {
              WHERE delivery_id = ?1 ORDER BY attempt",
         )
         .bind(id)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         Ok(Some(CallbackRecord {
             url,
@@ -265,7 +265,7 @@ impl Store {
         Ok(
             sqlx::query_scalar("SELECT value FROM settings WHERE name = ?1")
                 .bind(SECRET_SETTING)
-                .fetch_optional(&self.pool)
+                .fetch_optional(&self.reads)
                 .await?,
         )
     }

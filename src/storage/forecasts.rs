@@ -82,7 +82,7 @@ impl Store {
         .bind(coefficient)
         .bind(model)
         .bind(axis)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter().map(forecast_from_row).collect()
     }
@@ -103,7 +103,7 @@ impl Store {
              GROUP BY g.serial ORDER BY g.serial",
         )
         .bind(serial)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter()
             .map(|r| {
@@ -123,7 +123,7 @@ impl Store {
             "SELECT {FLEET_COLUMNS} FROM forecasts WHERE serial = ?1 ORDER BY axis, coefficient, model"
         )))
         .bind(serial)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter().map(forecast_from_row).collect()
     }

@@ -93,7 +93,7 @@ impl Store {
         .bind(axis)
         .bind(from_us)
         .bind(to_us)
-        .fetch_one(&self.pool)
+        .fetch_one(&self.reads)
         .await?;
         let rows: Vec<(i64, String, i64, i64)> =
             serde_json::from_str(packed.as_deref().unwrap_or("[]"))
@@ -122,7 +122,7 @@ impl Store {
              WHERE r.serial = ?1 AND r.analysis_json IS NOT NULL ORDER BY a.value",
         )
         .bind(serial)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?)
     }
 
@@ -136,7 +136,7 @@ impl Store {
              FROM gyros g WHERE g.serial = ?1",
         )
         .bind(serial)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.reads)
         .await?;
         packed
             .map(|p| {
@@ -156,7 +156,7 @@ impl Store {
              WHERE pos = 1 ORDER BY axis",
         )
         .bind(serial)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter()
             .map(|r| {

@@ -71,7 +71,7 @@ impl Store {
             "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = ?1"
         )))
         .bind(id)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.reads)
         .await?;
         row.as_ref().map(JobRecord::from_row).transpose()
     }
@@ -87,7 +87,7 @@ impl Store {
         .bind(&filter.serial)
         .bind(filter.before_id)
         .bind(filter.limit)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter().map(JobRecord::from_row).collect()
     }
@@ -103,7 +103,7 @@ impl Store {
         Ok(sqlx::query_as(
             "SELECT COALESCE(SUM(status = 'queued'), 0), COALESCE(SUM(status = 'running'), 0) FROM jobs",
         )
-        .fetch_one(&self.pool)
+        .fetch_one(&self.reads)
         .await?)
     }
 
@@ -144,7 +144,7 @@ impl Store {
         let created: Option<i64> =
             sqlx::query_scalar("SELECT created_us FROM batches WHERE id = ?1")
                 .bind(id)
-                .fetch_optional(&self.pool)
+                .fetch_optional(&self.reads)
                 .await?;
         let Some(created_us) = created else {
             return Ok(None);
@@ -153,7 +153,7 @@ impl Store {
             "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.batch_id = ?1 ORDER BY j.id"
         )))
         .bind(id)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         let jobs = rows
             .iter()
@@ -247,14 +247,15 @@ impl Store {
             .execute(&mut *tx)
             .await?;
         super::frames::insert_frames(&mut tx, run_id, frames).await?;
-        sqlx::query("UPDATE runs SET analysis_json = ?1 WHERE id = ?2")
-            .bind(analysis_json)
-            .bind(run_id)
-            .execute(&mut *tx)
-            .await?;
+        let serial: String =
+            sqlx::query_scalar("UPDATE runs SET analysis_json = ?1 WHERE id = ?2 RETURNING serial")
+                .bind(analysis_json)
+                .bind(run_id)
+                .fetch_one(&mut *tx)
+                .await?;
         enqueue_delivery(&mut tx, job_id).await?;
         tx.commit().await?;
-        self.bump_generation();
+        self.bump_generation(&serial);
         Ok(true)
     }
 

@@ -78,7 +78,7 @@ impl Store {
 
     pub async fn list_keys(&self) -> Result<Vec<KeyRecord>, StoreError> {
         sqlx::query("SELECT id, role, label, created_us, revoked_us FROM api_keys ORDER BY id")
-            .fetch_all(&self.pool)
+            .fetch_all(&self.reads)
             .await?
             .iter()
             .map(key_record)
@@ -105,7 +105,7 @@ impl Store {
     /// service requires a key on every request.
     pub async fn key_count(&self) -> Result<i64, StoreError> {
         Ok(sqlx::query_scalar("SELECT COUNT(*) FROM api_keys")
-            .fetch_one(&self.pool)
+            .fetch_one(&self.reads)
             .await?)
     }
 
@@ -113,7 +113,7 @@ impl Store {
     pub async fn active_key_count(&self) -> Result<i64, StoreError> {
         Ok(
             sqlx::query_scalar("SELECT COUNT(*) FROM api_keys WHERE revoked_us IS NULL")
-                .fetch_one(&self.pool)
+                .fetch_one(&self.reads)
                 .await?,
         )
     }
@@ -121,7 +121,7 @@ impl Store {
     pub async fn key(&self, id: i64) -> Result<Option<StoredKey>, StoreError> {
         let row = sqlx::query("SELECT role, sha256, revoked_us FROM api_keys WHERE id = ?1")
             .bind(id)
-            .fetch_optional(&self.pool)
+            .fetch_optional(&self.reads)
             .await?;
         row.map(|row| {
             Ok(StoredKey {

@@ -10,6 +10,7 @@
 mod deliveries;
 mod forecasts;
 mod frames;
+mod generations;
 mod jobs;
 mod keys;
 mod records;
@@ -18,7 +19,6 @@ mod samples;
 
 use std::str::FromStr;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use sqlx::sqlite::{
@@ -66,12 +66,19 @@ impl StoreError {
 /// Handle on the database; cheap to clone.
 #[derive(Debug, Clone)]
 pub struct Store {
+    /// Writes, and reads inside write transactions. A writer waiting for
+    /// SQLite's write lock holds its connection, so these can all be busy
+    /// during a burst of uploads.
     pool: SqlitePool,
+    /// Plain reads (every GET, key checks, the workers' sample reads). WAL
+    /// readers never wait for the writer, so a burst of uploads or results
+    /// cannot queue a GET behind the write lock.
+    reads: SqlitePool,
     read_only: bool,
     /// Bumped after every commit that changes runs or frames. Only the
     /// process holding the instance lock writes those, so a cache keyed on
-    /// it (the HTTP layer's) is never stale.
-    generation: Arc<AtomicU64>,
+    /// them (the HTTP layer's) is never stale.
+    generations: Arc<generations::Generations>,
 }
 
 /// True when a SQLite URL asks for read-only access (`?mode=ro`).
@@ -121,10 +128,21 @@ impl Store {
             .connect_with(options)
             .await?;
         sqlx::migrate!("./migrations").run(&pool).await?;
+        // The file exists and is migrated now; query_only makes a write
+        // sent here by mistake an error instead of a second writer.
+        let reads = SqlitePoolOptions::new()
+            .max_connections(8)
+            .connect_with(
+                SqliteConnectOptions::from_str(url)?
+                    .busy_timeout(Duration::from_secs(10))
+                    .pragma("query_only", "ON"),
+            )
+            .await?;
         Ok(Store {
             pool,
+            reads,
             read_only: false,
-            generation: Arc::default(),
+            generations: Arc::default(),
         })
     }
 
@@ -154,19 +172,25 @@ impl Store {
             )));
         }
         Ok(Store {
+            reads: pool.clone(),
             pool,
             read_only: true,
-            generation: Arc::default(),
+            generations: Arc::default(),
         })
     }
 
-    /// The data generation: it changes whenever runs or frames change.
+    /// The data generation: it changes whenever any runs or frames change.
     pub fn generation(&self) -> u64 {
-        self.generation.load(Ordering::Acquire)
+        self.generations.global()
     }
 
-    fn bump_generation(&self) {
-        self.generation.fetch_add(1, Ordering::AcqRel);
+    /// The generation of one serial's runs and frames.
+    pub fn serial_generation(&self, serial: &str) -> u64 {
+        self.generations.of(serial)
+    }
+
+    fn bump_generation(&self, serial: &str) {
+        self.generations.bump(serial);
     }
 
     /// True for a database opened with `?mode=ro`.
@@ -194,6 +218,7 @@ impl Store {
     }
 
     pub async fn close(&self) {
+        self.reads.close().await;
         self.pool.close().await;
     }
 }

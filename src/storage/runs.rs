@@ -160,7 +160,9 @@ impl Store {
             stored.push((run_id, Some(job_id)));
         }
         tx.commit().await?;
-        self.bump_generation();
+        for run in runs {
+            self.bump_generation(&run.serial);
+        }
         let mut outcomes = Vec::with_capacity(stored.len());
         for (run_id, job_id) in stored {
             let run = self
@@ -189,7 +191,7 @@ impl Store {
             "SELECT {RUN_COLUMNS} FROM runs WHERE id = ?1"
         )))
         .bind(id)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.reads)
         .await?;
         row.as_ref().map(RunRecord::from_row).transpose()
     }
@@ -200,7 +202,7 @@ impl Store {
             "SELECT {RUN_COLUMNS} FROM runs WHERE serial = ?1 ORDER BY started_us, id"
         )))
         .bind(serial)
-        .fetch_all(&self.pool)
+        .fetch_all(&self.reads)
         .await?;
         rows.iter().map(RunRecord::from_row).collect()
     }
@@ -209,7 +211,7 @@ impl Store {
     pub async fn samples(&self, run_id: i64) -> Result<Option<Vec<u8>>, StoreError> {
         Ok(sqlx::query_scalar("SELECT samples FROM runs WHERE id = ?1")
             .bind(run_id)
-            .fetch_optional(&self.pool)
+            .fetch_optional(&self.reads)
             .await?)
     }
 
@@ -218,7 +220,7 @@ impl Store {
         let v: Option<Option<String>> =
             sqlx::query_scalar("SELECT analysis_json FROM runs WHERE id = ?1")
                 .bind(run_id)
-                .fetch_optional(&self.pool)
+                .fetch_optional(&self.reads)
                 .await?;
         Ok(v.flatten())
     }
@@ -232,7 +234,9 @@ impl Store {
                 .fetch_optional(&mut *tx)
                 .await?;
         tx.commit().await?;
-        self.bump_generation();
+        if let Some(serial) = &serial {
+            self.bump_generation(serial);
+        }
         Ok(serial)
     }
 
@@ -241,7 +245,7 @@ impl Store {
             "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.run_id = ?1 ORDER BY j.id DESC LIMIT 1"
         )))
         .bind(run_id)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.reads)
         .await?;
         row.as_ref().map(JobRecord::from_row).transpose()
     }
@@ -250,7 +254,7 @@ impl Store {
     pub async fn run_ids_of(&self, serial: &str) -> Result<Vec<i64>, StoreError> {
         let rows = sqlx::query("SELECT id FROM runs WHERE serial = ?1 ORDER BY started_us, id")
             .bind(serial)
-            .fetch_all(&self.pool)
+            .fetch_all(&self.reads)
             .await?;
         rows.iter()
             .map(|r| r.try_get("id").map_err(StoreError::from))
