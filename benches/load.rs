@@ -3,7 +3,9 @@
 //! every core busy, 8 clients upload 1 MB recordings at once and 200
 //! clients GET histories and forecasts at once. Targets: no error but
 //! documented 503s, GET p99 under 100 ms, and every acknowledged upload's
-//! job succeeds.
+//! job succeeds. The burst runs twice: on an open loopback server, then
+//! with a write key (made with the CLI while the server runs) on every
+//! request, as on a lab network.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -103,86 +105,13 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
-async fn main() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = start(&dir.path().join("load.db"));
-    let base = server.base.clone();
-    let client = reqwest::Client::builder()
-        .pool_max_idle_per_host(256)
-        .build()
-        .unwrap();
-
-    // History to read: three gyros with four 10-minute runs each.
-    let mut seeds = Vec::new();
-    for g in 0..3 {
-        for r in 0..4 {
-            let seed = (10 * g + r + 1).to_string();
-            let body = simulate(
-                dir.path(),
-                "h.f64le",
-                &[
-                    "--rate",
-                    "100",
-                    "--duration-s",
-                    "600",
-                    "--axes",
-                    "x,y,z",
-                    "--n",
-                    "0.05",
-                    "--b",
-                    "0.01",
-                    "--seed",
-                    &seed,
-                ],
-            );
-            let url = format!(
-                "{base}/v1/gyros/LOAD-{g}/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le&axes=3&started_at=2026-01-0{}T00:00:00Z",
-                r + 1
-            );
-            let (status, v) = post(&client, url, "application/octet-stream", body).await;
-            assert_eq!(status, 202, "{v}");
-            seeds.push(v["job"]["id"].as_i64().unwrap());
-        }
-    }
-    for id in seeds {
-        assert_eq!(wait_final(&client, &base, id).await, "succeeded");
-    }
-
-    // Two long analyses: 1 h at 200 Hz on 3 axes, re-analysed with 20 s
-    // frames every 0.1 s (36 000 frames per axis); canceled once the load
-    // is over.
+/// Re-analyses both heavy runs with 20 s frames every 0.1 s (36 000
+/// frames per axis) and waits until both jobs run.
+async fn start_heavy(client: &reqwest::Client, base: &str) -> Vec<i64> {
     let mut heavy = Vec::new();
     for h in 0..2 {
-        let seed = (100 + h).to_string();
-        let body = simulate(
-            dir.path(),
-            "big.f64le",
-            &[
-                "--rate",
-                "200",
-                "--duration-s",
-                "3600",
-                "--axes",
-                "x,y,z",
-                "--n",
-                "0.05",
-                "--k",
-                "0.02",
-                "--seed",
-                &seed,
-            ],
-        );
-        let url = format!(
-            "{base}/v1/gyros/HEAVY-{h}/runs?sample_rate_hz=200&input=rate&unit=deg/s&format=f64le&axes=3"
-        );
-        let (status, v) = post(&client, url, "application/octet-stream", body).await;
-        assert_eq!(status, 202, "{v}");
-        wait_final(&client, &base, v["job"]["id"].as_i64().unwrap()).await;
-    }
-    for h in 0..2 {
         let (status, v) = post(
-            &client,
+            client,
             format!("{base}/v1/gyros/HEAVY-{h}/reanalyze?frame_s=20&step_s=0.1"),
             "application/json",
             Vec::new(),
@@ -193,7 +122,7 @@ async fn main() {
     }
     for &id in &heavy {
         loop {
-            match job_status(&client, &base, id).await.as_str() {
+            match job_status(client, base, id).await.as_str() {
                 "running" => break,
                 "queued" => tokio::time::sleep(Duration::from_millis(20)).await,
                 other => panic!("heavy job {id} is {other} before the load began"),
@@ -201,12 +130,56 @@ async fn main() {
         }
     }
 
+    heavy
+}
+
+/// Cancels the heavy jobs once a burst is over.
+async fn stop_heavy(client: &reqwest::Client, base: &str, heavy: &[i64]) {
+    for &id in heavy {
+        let _ = client
+            .post(format!("{base}/v1/jobs/{id}/cancel"))
+            .send()
+            .await;
+    }
+}
+
+/// A write key for the database at `db`, made with the CLI.
+fn create_key(db: &Path) -> String {
+    let out = Command::new(BIN)
+        .args([
+            "keys",
+            "create",
+            "--role",
+            "write",
+            "--label",
+            "load bench",
+            "--db",
+        ])
+        .arg(format!("sqlite://{}", db.display()))
+        .stderr(Stdio::null())
+        .output()
+        .expect("keys create");
+    assert!(out.status.success(), "keys create failed");
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+/// One burst at the running server: 8 uploads and 200 readers at once,
+/// while the `heavy` analyses run. Prints its figures; true when the
+/// targets are met.
+async fn burst(
+    client: &reqwest::Client,
+    base: &str,
+    dir: &Path,
+    heavy: &[i64],
+    round: usize,
+    label: &str,
+) -> bool {
     // 1 MB uploads: 125 000 f64 samples (one axis, 100 Hz, 1250 s).
     let small: Vec<Vec<u8>> = (0..UPLOADERS)
         .map(|u| {
-            let seed = (500 + u).to_string();
+            let seed = (500 + 10 * round + u).to_string();
             simulate(
-                dir.path(),
+                dir,
                 "u.f64le",
                 &[
                     "--rate",
@@ -230,7 +203,7 @@ async fn main() {
     for (u, body) in small.into_iter().enumerate() {
         let client = client.clone();
         let url = format!(
-            "{base}/v1/gyros/UP-{u}/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le"
+            "{base}/v1/gyros/UP-{round}-{u}/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le"
         );
         uploads.push(tokio::spawn(async move {
             let t = Instant::now();
@@ -241,7 +214,7 @@ async fn main() {
     let mut readers = Vec::new();
     for r in 0..READERS {
         let client = client.clone();
-        let base = base.clone();
+        let base = base.to_string();
         readers.push(tokio::spawn(async move {
             let mut out = Vec::new();
             for i in 0..GETS_PER_READER {
@@ -301,22 +274,16 @@ async fn main() {
     }
     let still_heavy = {
         let mut n = 0;
-        for &id in &heavy {
-            if job_status(&client, &base, id).await == "running" {
+        for &id in heavy {
+            if job_status(client, base, id).await == "running" {
                 n += 1;
             }
         }
         n
     };
-    for &id in &heavy {
-        let _ = client
-            .post(format!("{base}/v1/jobs/{id}/cancel"))
-            .send()
-            .await;
-    }
     let mut failed = Vec::new();
     for &id in &acked {
-        let s = wait_final(&client, &base, id).await;
+        let s = wait_final(client, base, id).await;
         if s != "succeeded" {
             failed.push(format!("job {id}: {s}"));
         }
@@ -326,9 +293,7 @@ async fn main() {
     upload_ms.sort_by(f64::total_cmp);
     let p50 = percentile(&latencies, 0.50);
     let p99 = percentile(&latencies, 0.99);
-    println!(
-        "load benchmark (2 heavy analyses running, {UPLOADERS} x 1 MB uploads, {READERS} concurrent readers x {GETS_PER_READER} GETs)"
-    );
+    println!("{label}:");
     println!(
         "  GETs: {} in {:.2} s; p50 {p50:.1} ms, p99 {p99:.1} ms, max {:.1} ms",
         latencies.len(),
@@ -365,6 +330,109 @@ async fn main() {
         "  target (no errors but 503s, GET p99 < 100 ms, every acknowledged job succeeds): {}",
         if ok { "met" } else { "NOT met" }
     );
+    ok
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = start(&dir.path().join("load.db"));
+    let base = server.base.clone();
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(256)
+        .build()
+        .unwrap();
+
+    // History to read: three gyros with four 10-minute runs each.
+    let mut seeds = Vec::new();
+    for g in 0..3 {
+        for r in 0..4 {
+            let seed = (10 * g + r + 1).to_string();
+            let body = simulate(
+                dir.path(),
+                "h.f64le",
+                &[
+                    "--rate",
+                    "100",
+                    "--duration-s",
+                    "600",
+                    "--axes",
+                    "x,y,z",
+                    "--n",
+                    "0.05",
+                    "--b",
+                    "0.01",
+                    "--seed",
+                    &seed,
+                ],
+            );
+            let url = format!(
+                "{base}/v1/gyros/LOAD-{g}/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le&axes=3&started_at=2026-01-0{}T00:00:00Z",
+                r + 1
+            );
+            let (status, v) = post(&client, url, "application/octet-stream", body).await;
+            assert_eq!(status, 202, "{v}");
+            seeds.push(v["job"]["id"].as_i64().unwrap());
+        }
+    }
+    for id in seeds {
+        assert_eq!(wait_final(&client, &base, id).await, "succeeded");
+    }
+
+    // Two long recordings, 1 h at 200 Hz on 3 axes; each burst runs while
+    // both are being re-analysed (start_heavy), canceled after it.
+    for h in 0..2 {
+        let seed = (100 + h).to_string();
+        let body = simulate(
+            dir.path(),
+            "big.f64le",
+            &[
+                "--rate",
+                "200",
+                "--duration-s",
+                "3600",
+                "--axes",
+                "x,y,z",
+                "--n",
+                "0.05",
+                "--k",
+                "0.02",
+                "--seed",
+                &seed,
+            ],
+        );
+        let url = format!(
+            "{base}/v1/gyros/HEAVY-{h}/runs?sample_rate_hz=200&input=rate&unit=deg/s&format=f64le&axes=3"
+        );
+        let (status, v) = post(&client, url, "application/octet-stream", body).await;
+        assert_eq!(status, 202, "{v}");
+        wait_final(&client, &base, v["job"]["id"].as_i64().unwrap()).await;
+    }
+    println!(
+        "load benchmark (2 heavy analyses running, {UPLOADERS} x 1 MB uploads, {READERS} concurrent readers x {GETS_PER_READER} GETs)"
+    );
+    let heavy = start_heavy(&client, &base).await;
+    let open = burst(&client, &base, dir.path(), &heavy, 0, "without API keys").await;
+    stop_heavy(&client, &base, &heavy).await;
+
+    // The same burst once keys exist: every request now has its key looked
+    // up and compared (a write key made while the server runs).
+    let key = create_key(&dir.path().join("load.db"));
+    let mut auth = reqwest::header::HeaderMap::new();
+    auth.insert(
+        reqwest::header::AUTHORIZATION,
+        format!("Bearer {key}").parse().unwrap(),
+    );
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(256)
+        .default_headers(auth)
+        .build()
+        .unwrap();
+    let heavy = start_heavy(&client, &base).await;
+    let keyed = burst(&client, &base, dir.path(), &heavy, 1, "with a write key").await;
+    stop_heavy(&client, &base, &heavy).await;
+    let ok = open && keyed;
+
     // exit() skips destructors: stop the server first, or it lives on.
     drop(server);
     if !ok {

@@ -233,3 +233,29 @@ fn clustered_noise_does_not_collapse_the_noise_scale() {
         );
     }
 }
+
+/// Overlapping frames (20 s frames every 0.1 s) give a smooth, strongly
+/// autocorrelated coefficient series: a moving average of white noise.
+/// Its finest details are tiny next to its wander, so it does not fit the
+/// few-bad-points model; detection must stop after a bounded number of
+/// findings (the work of each is a scan of the whole series) instead of
+/// flagging an eighth of 4000 points.
+#[test]
+fn findings_are_bounded_on_a_smooth_autocorrelated_series() {
+    let mut rng = ChaCha8Rng::seed_from_u64(36_000);
+    let white: Vec<f64> = (0..4200)
+        .map(|_| {
+            let e: f64 = StandardNormal.sample(&mut rng);
+            SIGMA * e
+        })
+        .collect();
+    let smooth: Vec<f64> = white
+        .windows(200)
+        .map(|w| 1.0 + w.iter().sum::<f64>() / 200.0)
+        .collect();
+    let found = detect_anomalies(&smooth, &DetectParams::default()).unwrap();
+    let total = found.outliers.len() + found.breakpoints.len();
+    println!("smooth series of {}: {total} findings", smooth.len());
+    assert!(total > 0, "the test series should trip the detector");
+    assert!(total <= 64, "{total} findings on one pass");
+}

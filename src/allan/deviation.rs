@@ -65,7 +65,7 @@ pub fn phase_from_rate(rate: &[f64], tau0_s: f64) -> Vec<f64> {
 }
 
 /// Overlapping Allan deviation at tau = m tau0, NIST SP 1065 eq. 11:
-/// sigma^2 = sum_{i=0}^{N-2m-1} (x[i+2m] - 2x[i+m] + x[i])^2 / (2 (N-2m) tau^2).
+/// `sigma^2 = sum_{i=0}^{N-2m-1} (x[i+2m] - 2x[i+m] + x[i])^2 / (2 (N-2m) tau^2)`.
 /// Returns (deviation, number of terms N - 2m).
 pub fn oadev(phase: &[f64], tau0_s: f64, m: usize) -> Result<(f64, usize), AllanError> {
     check(phase, tau0_s, m)?;

@@ -206,7 +206,7 @@ fn nearest_in_log(value: f64, candidates: &[(i32, f64)]) -> i32 {
         .0
 }
 
-/// Phase increments over m samples, x[i+m] - x[i] for i = 0, stride, ...
+/// Phase increments over m samples, `x[i+m] - x[i]` for i = 0, stride, ...
 /// (tau-averaged frequency times m tau0).
 fn tau_averages(phase: &[f64], m: usize, stride: usize) -> Vec<f64> {
     let count = (phase.len() - 1 - m) / stride + 1;
@@ -216,7 +216,7 @@ fn tau_averages(phase: &[f64], m: usize, stride: usize) -> Vec<f64> {
 }
 
 /// Count and sample variance (n - 1 divisor) of the phase increments
-/// x[i+m] - x[i], i = 0, stride, ..., in one pass without materialising them
+/// `x[i+m] - x[i]`, i = 0, stride, ..., in one pass without materialising them
 /// (sums shifted by the first increment for numerical stability).
 fn tau_average_variance(phase: &[f64], m: usize, stride: usize) -> (usize, f64) {
     let increments = phase

@@ -64,7 +64,7 @@ pub struct FitParams {
     pub max_iterations: usize,
     /// Stop when the model AVAR changes by less than this fraction.
     pub tolerance: f64,
-    /// Drop terms the curve does not support ([`selection`]); not applied
+    /// Drop terms the curve does not support (the `selection` step); not applied
     /// with [`Weighting::Measured`].
     pub select_terms: bool,
     /// Chi-square(1) critical value a term must beat to stay (3.84: 95 %).

@@ -1,4 +1,4 @@
-//! One-call API: [`forecast`] fits the classic or the improved GM(1,1) to the
+//! One-call API: [`forecast()`] fits the classic or the improved GM(1,1) to the
 //! training part of a series (all but the last `holdout` values), forecasts
 //! `horizon` values after it, measures accuracy (eqs. 10-15, Table 2) in
 //! sample and, with a holdout, out of sample.

@@ -12,7 +12,7 @@
 //! - [`residual`]: residual-correction GM(1,1), eqs. 16-18.
 //! - [`rolling`]: the rolling ("metabolic") GM of section 3.2 step 3.
 //! - [`improved`]: the whole improved pipeline of section 3.2.
-//! - [`forecast`]: the one-call API, [`forecast()`], and its report.
+//! - [`mod@forecast`]: the one-call API, [`forecast()`], and its report.
 
 pub mod accuracy;
 pub mod forecast;

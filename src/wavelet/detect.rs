@@ -155,6 +155,13 @@ pub fn detect_anomalies(x: &[f64], p: &DetectParams) -> Result<Anomalies, Wavele
     Ok(found)
 }
 
+/// Most findings of one pass, whatever the length. Each costs a scan of
+/// the whole series, so without a bound a long autocorrelated history
+/// (overlapping frames: 36 000 points took minutes) costs O(n^2); a
+/// series with this many bad values does not fit the few-bad-points model
+/// anyway.
+const MAX_FINDINGS: usize = 64;
+
 /// Most detection passes (each detrends by the common slope of the
 /// previous pass's segments); two or three suffice in practice.
 const MAX_PASSES: usize = 5;
@@ -353,9 +360,10 @@ fn scan(y: &[f64], noise: &NoiseModel, p: &DetectParams) -> Anomalies {
     // clustered series), which would otherwise cascade into flagging
     // everything. So sigma never falls below 0.7 of its unmasked value,
     // and a series that seems to need more than an eighth of its points
-    // flagged stops there: it does not fit the few-bad-points model.
+    // (or MAX_FINDINGS) flagged stops there: it does not fit the
+    // few-bad-points model.
     let sigma_floor = 0.7 * noise.scale(&masked);
-    let max_findings = (n / 8).max(2);
+    let max_findings = (n / 8).clamp(2, MAX_FINDINGS);
     let sigma = |m: &[bool]| noise.scale(m).max(sigma_floor);
     for _ in 0..max_findings {
         let by_size =

@@ -32,13 +32,20 @@ pub(crate) fn median(values: &[f64]) -> Option<f64> {
     if values.is_empty() {
         return None;
     }
+    // Selection, not a sort: linear time, and the detector asks for many
+    // medians of long coefficient series.
     let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
     let mid = v.len() / 2;
-    Some(if v.len() % 2 == 1 {
-        v[mid]
+    let (below, &mut upper, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(if values.len() % 2 == 1 {
+        upper
     } else {
-        0.5 * (v[mid - 1] + v[mid])
+        let lower = below
+            .iter()
+            .copied()
+            .max_by(f64::total_cmp)
+            .unwrap_or(upper);
+        0.5 * (lower + upper)
     })
 }
 
