@@ -128,8 +128,12 @@ proptest! {
             Err(e) => {
                 assert_clear(&e);
                 let t = e.to_string();
+                // "line N: ..." or, for a cell, `column "C", line N: ...`.
                 prop_assert!(
-                    t.starts_with("line ") || t.contains("empty") || t.contains("header"),
+                    t.starts_with("line ")
+                        || t.contains(", line ")
+                        || t.contains("empty")
+                        || t.contains("header"),
                     "an error that names no line: {t}"
                 );
             }
