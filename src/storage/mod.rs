@@ -87,6 +87,12 @@ pub fn is_read_only_url(url: &str) -> bool {
         .is_some_and(|(_, query)| query.split('&').any(|kv| kv == "mode=ro"))
 }
 
+/// True for SQLite's in-memory databases (`sqlite::memory:`,
+/// `mode=memory`).
+fn is_in_memory_url(url: &str) -> bool {
+    url.contains(":memory:") || url.contains("mode=memory")
+}
+
 /// Microseconds since the Unix epoch, the time unit of every column.
 pub fn now_us() -> i64 {
     let d = std::time::SystemTime::now()
@@ -123,21 +129,26 @@ impl Store {
                 .pragma("page_size", "4096")
                 .pragma("max_page_count", pages.to_string());
         }
+        let read_options = options.clone().pragma("query_only", "ON");
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .connect_with(options)
             .await?;
         sqlx::migrate!("./migrations").run(&pool).await?;
-        // The file exists and is migrated now; query_only makes a write
-        // sent here by mistake an error instead of a second writer.
-        let reads = SqlitePoolOptions::new()
-            .max_connections(8)
-            .connect_with(
-                SqliteConnectOptions::from_str(url)?
-                    .busy_timeout(Duration::from_secs(10))
-                    .pragma("query_only", "ON"),
-            )
-            .await?;
+        // The read options are a clone, so an in-memory database is the
+        // same one (its name is drawn per parse). It has a shared cache
+        // and no WAL, where readers can fail with SQLITE_LOCKED against the
+        // writer (busy_timeout does not retry that): one pool serves both.
+        let reads = if is_in_memory_url(url) {
+            pool.clone()
+        } else {
+            // The file exists and is migrated now; query_only makes a write
+            // sent here by mistake an error instead of a second writer.
+            SqlitePoolOptions::new()
+                .max_connections(8)
+                .connect_with(read_options)
+                .await?
+        };
         Ok(Store {
             pool,
             reads,
@@ -220,5 +231,39 @@ impl Store {
     pub async fn close(&self) {
         self.reads.close().await;
         self.pool.close().await;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::auth::Role;
+
+    /// A write on the write pool is visible at once to the read pool.
+    async fn reads_see_writes(store: &Store) {
+        assert_eq!(store.key_count().await.unwrap(), 0);
+        store.create_key(Role::Read, Some("t")).await.unwrap();
+        assert_eq!(store.key_count().await.unwrap(), 1);
+        assert_eq!(store.list_keys().await.unwrap().len(), 1);
+    }
+
+    #[tokio::test]
+    async fn a_file_database_reads_its_own_writes() {
+        let dir = tempfile::tempdir().unwrap();
+        let url = format!("sqlite://{}", dir.path().join("t.db").display());
+        let store = Store::open(&url).await.unwrap();
+        reads_see_writes(&store).await;
+        // The read pool refuses writes.
+        let refused = sqlx::query("DELETE FROM api_keys")
+            .execute(&store.reads)
+            .await;
+        assert!(refused.is_err(), "a write went through the read pool");
+        store.close().await;
+    }
+
+    #[tokio::test]
+    async fn an_in_memory_database_reads_its_own_writes() {
+        let store = Store::open("sqlite::memory:").await.unwrap();
+        reads_see_writes(&store).await;
     }
 }
