@@ -49,6 +49,20 @@ async fn body(app: &TestApp, path: &str) -> (StatusCode, String) {
     (resp.status(), resp.text().await.unwrap())
 }
 
+async fn delete_run(app: &TestApp, run: i64) {
+    let resp = app
+        .client
+        .delete(app.url(&format!("/v1/runs/{run}")))
+        .send()
+        .await
+        .unwrap();
+    assert!(
+        resp.status().is_success(),
+        "DELETE run {run}: {}",
+        resp.status()
+    );
+}
+
 fn points(history: &str) -> usize {
     let v: Value = serde_json::from_str(history).unwrap();
     v["points"].as_array().unwrap().len()
@@ -116,13 +130,7 @@ async fn new_runs_and_deletions_refresh_only_their_gyro() {
     assert_eq!(body(&app, b_hist).await.1, before[3]);
 
     // Deleting SN-B's only run empties its history at once.
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/runs/{b_run}")))
-        .send()
-        .await
-        .unwrap();
-    assert!(resp.status().is_success(), "{}", resp.status());
+    delete_run(&app, b_run).await;
     let (status, text) = body(&app, b_hist).await;
     assert!(
         status == StatusCode::NOT_FOUND || (status == StatusCode::OK && points(&text) == 0),
@@ -131,12 +139,6 @@ async fn new_runs_and_deletions_refresh_only_their_gyro() {
     assert_eq!(body(&app, a_hist).await.1, a_hist_now);
 
     // And a deleted run of SN-A takes its ten frames out of SN-A's history.
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/runs/{a_run}")))
-        .send()
-        .await
-        .unwrap();
-    assert!(resp.status().is_success());
+    delete_run(&app, a_run).await;
     assert_eq!(points(&body(&app, a_hist).await.1), 10);
 }
