@@ -164,16 +164,17 @@ fn create_key(db: &Path) -> String {
 }
 
 /// One burst at the running server: 8 uploads and 200 readers at once,
-/// while the `heavy` analyses run. Prints its figures; true when the
-/// targets are met.
+/// while two heavy re-analyses run (canceled once the load is over, so
+/// the uploads' jobs need not wait for them). Prints its figures; true
+/// when the targets are met.
 async fn burst(
     client: &reqwest::Client,
     base: &str,
     dir: &Path,
-    heavy: &[i64],
     round: usize,
     label: &str,
 ) -> bool {
+    let heavy = start_heavy(client, base).await;
     // 1 MB uploads: 125 000 f64 samples (one axis, 100 Hz, 1250 s).
     let small: Vec<Vec<u8>> = (0..UPLOADERS)
         .map(|u| {
@@ -274,13 +275,14 @@ async fn burst(
     }
     let still_heavy = {
         let mut n = 0;
-        for &id in heavy {
+        for &id in &heavy {
             if job_status(client, base, id).await == "running" {
                 n += 1;
             }
         }
         n
     };
+    stop_heavy(client, base, &heavy).await;
     let mut failed = Vec::new();
     for &id in &acked {
         let s = wait_final(client, base, id).await;
@@ -380,7 +382,7 @@ async fn main() {
     }
 
     // Two long recordings, 1 h at 200 Hz on 3 axes; each burst runs while
-    // both are being re-analysed (start_heavy), canceled after it.
+    // both are being re-analysed.
     for h in 0..2 {
         let seed = (100 + h).to_string();
         let body = simulate(
@@ -411,9 +413,7 @@ async fn main() {
     println!(
         "load benchmark (2 heavy analyses running, {UPLOADERS} x 1 MB uploads, {READERS} concurrent readers x {GETS_PER_READER} GETs)"
     );
-    let heavy = start_heavy(&client, &base).await;
-    let open = burst(&client, &base, dir.path(), &heavy, 0, "without API keys").await;
-    stop_heavy(&client, &base, &heavy).await;
+    let open = burst(&client, &base, dir.path(), 0, "without API keys").await;
 
     // The same burst once keys exist: every request now has its key looked
     // up and compared (a write key made while the server runs).
@@ -428,9 +428,7 @@ async fn main() {
         .default_headers(auth)
         .build()
         .unwrap();
-    let heavy = start_heavy(&client, &base).await;
-    let keyed = burst(&client, &base, dir.path(), &heavy, 1, "with a write key").await;
-    stop_heavy(&client, &base, &heavy).await;
+    let keyed = burst(&client, &base, dir.path(), 1, "with a write key").await;
     let ok = open && keyed;
 
     // exit() skips destructors: stop the server first, or it lives on.
