@@ -28,7 +28,8 @@
 //! analysis modules.
 //! [`webhook`] holds the pure parts of LIMS webhooks (signature, retry
 //! schedule, payload); storage and the worker make them durable and send
-//! them. [`auth`] holds API keys and roles without I/O; the store keeps the
+//! them. [`safe_text`] says which characters user names and labels may
+//! hold. [`auth`] holds API keys and roles without I/O; the store keeps the
 //! keys' digests and the HTTP layer checks each request against them.
 
 pub mod allan;
@@ -42,6 +43,7 @@ pub mod grey;
 pub mod http;
 pub mod metrics;
 pub mod recording;
+pub mod safe_text;
 pub mod server;
 pub mod simulate;
 pub mod storage;

@@ -4,6 +4,12 @@
 //! shortest round-trip `Display`, so parsing them back gives the same
 //! `f64`; a missing or non-finite number is an empty field (JSON's `null`).
 //! Lines end in CRLF; units are part of the header names.
+//!
+//! Text fields come from users (axis names from a CSV header, labels), so
+//! they are neutralised against formula injection as OWASP recommends: a
+//! text cell that starts with `=`, `+`, `-`, `@`, a tab or a CR gets a
+//! leading `'`, which spreadsheets show as text instead of running it.
+//! Numbers never pass through that rule, so `-0.5` stays a number.
 
 use serde::Deserialize;
 
@@ -11,6 +17,10 @@ use crate::fit::Term;
 
 /// The media type of every export.
 pub const CONTENT_TYPE: &str = "text/csv; charset=utf-8";
+
+/// First characters that make a spreadsheet evaluate a cell (OWASP, "CSV
+/// Injection").
+const FORMULA_TRIGGERS: [char; 6] = ['=', '+', '-', '@', '\t', '\r'];
 
 /// Builds one CSV document row by row.
 #[derive(Debug, Default)]
@@ -31,9 +41,17 @@ impl CsvWriter {
         self.fields_in_row += 1;
     }
 
-    /// A text field, quoted when it needs to be.
+    /// A text field, neutralised when a spreadsheet would read it as a
+    /// formula, and quoted when it needs to be.
     pub fn text(&mut self, value: &str) -> &mut Self {
         self.sep();
+        let neutral;
+        let value = if value.starts_with(FORMULA_TRIGGERS) {
+            neutral = format!("'{value}");
+            neutral.as_str()
+        } else {
+            value
+        };
         if value.contains([',', '"', '\r', '\n']) {
             self.out.push('"');
             self.out.push_str(&value.replace('"', "\"\""));
@@ -301,6 +319,27 @@ mod tests {
         assert_eq!(
             w.finish(),
             "plain,\"a,b\",\"say \"\"hi\"\"\",\"two\nlines\",\r\n"
+        );
+    }
+
+    #[test]
+    fn formula_cells_are_neutralised_and_numbers_are_not() {
+        let header = [
+            "=HYPERLINK(\"http://x\")",
+            "=cmd|' /C calc'!A0",
+            "+SUM(1+1)",
+            "@SUM(1)",
+            "-2+3",
+            "\tx",
+            "\rx",
+            "x=1",
+        ];
+        let mut w = CsvWriter::new();
+        w.row(&header);
+        w.number(-0.5).integer(-3).end_row();
+        assert_eq!(
+            w.finish(),
+            "\"'=HYPERLINK(\"\"http://x\"\")\",'=cmd|' /C calc'!A0,'+SUM(1+1),'@SUM(1),'-2+3,'\tx,\"'\rx\",x=1\r\n-0.5,-3\r\n"
         );
     }
 

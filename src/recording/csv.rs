@@ -135,7 +135,7 @@ impl CsvParser {
         }
         match &self.header {
             None => {
-                let headerless = headerless_header(trimmed);
+                let headerless = headerless_header(trimmed, self.line)?;
                 let header = match headerless {
                     Some(h) => h,
                     None => parse_header(trimmed, self.line)?,
@@ -227,10 +227,11 @@ fn parse_header(text: &str, line: usize) -> Result<Header, RecordingError> {
                 i + 1
             )));
         }
-        if name.chars().any(char::is_control) {
+        if let Some(c) = crate::safe_text::first_forbidden(name) {
             return Err(bad(format!(
-                "column {} name contains a control character",
-                i + 1
+                "column {} name contains {}, a control or bidirectional character; names must be printable text",
+                i + 1,
+                crate::safe_text::describe(c)
             )));
         }
         if name.parse::<f64>().is_ok() {
@@ -271,22 +272,30 @@ fn detect_delimiter(text: &str) -> Option<char> {
 
 /// The header of a file without one: `Some` when every field of the first
 /// line is a number.
-fn headerless_header(text: &str) -> Option<Header> {
+fn headerless_header(text: &str, line: usize) -> Result<Option<Header>, RecordingError> {
     let delimiter = detect_delimiter(text);
     let fields: Vec<&str> = split(text, delimiter).collect();
-    if fields.len() > MAX_COLUMNS
-        || !fields
-            .iter()
-            .all(|f| f.trim_matches('"').parse::<f64>().is_ok())
+    if !fields
+        .iter()
+        .all(|f| f.trim_matches('"').parse::<f64>().is_ok())
     {
-        return None;
+        return Ok(None);
     }
-    Some(Header {
+    if fields.len() > MAX_COLUMNS {
+        return Err(RecordingError::BadHeader {
+            line,
+            message: format!(
+                "no header and {} numeric columns; at most {MAX_COLUMNS} axis columns are supported",
+                fields.len()
+            ),
+        });
+    }
+    Ok(Some(Header {
         headerless: true,
         delimiter,
         names: (0..fields.len()).map(super::binary::axis_name).collect(),
         time_index: None,
-    })
+    }))
 }
 
 fn parse_number(field: &str, line: usize, column: &str) -> Result<f64, RecordingError> {
@@ -352,6 +361,14 @@ mod tests {
         assert!(matches!(err, RecordingError::NoAxisColumn { line: 1 }));
         let err = parse_in_chunks("x,2\n3,4\n", 4).unwrap_err();
         assert!(matches!(err, RecordingError::BadHeader { line: 1, .. }));
+        let wide = vec!["1"; MAX_COLUMNS + 1].join(",");
+        let err = parse_in_chunks(&format!("{wide}\n{wide}\n"), 64).unwrap_err();
+        assert!(
+            err.to_string().contains("no header and 65 numeric columns"),
+            "{err}"
+        );
+        let err = parse_in_chunks("gx,g\u{202E}y\n1,2\n", 64).unwrap_err();
+        assert!(err.to_string().contains("U+202E"), "{err}");
         assert_eq!(
             parse_in_chunks("# only\n", 4).unwrap_err(),
             RecordingError::Empty
