@@ -3,6 +3,7 @@
 //! analysed as if static and labelled with its centre time.
 
 use serde::Serialize;
+use thiserror::Error;
 
 use super::AnalysisError;
 
@@ -27,16 +28,50 @@ impl Frame {
     }
 }
 
-/// Lays whole frames over `n_samples` samples at `fs` Hz. A partial frame
-/// at the end is dropped.
 /// Most frames per axis one analysis may have: beyond it the per-frame
 /// series is finer than any forecast needs and the job's time and the
 /// history's size grow without bound.
 pub const MAX_FRAMES: usize = 100_000;
 
+/// Most frames one analysis may have over all its axes: the bound on a
+/// job's memory, run time and stored rows (three axes at [`MAX_FRAMES`]).
+pub const MAX_JOB_FRAMES: usize = 3 * MAX_FRAMES;
+
+/// A frame layout over the bound on one job's work.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "{step_s} s steps make {per_axis} frames per axis, {total} over {axes} axes; \
+     at most {MAX_FRAMES} per axis and {MAX_JOB_FRAMES} per job are analysed: use a longer step"
+)]
+pub struct TooManyFrames {
+    /// The parameter that set the step: `step_s`, or `frame_s` when
+    /// frames are back to back.
+    pub name: &'static str,
+    pub step_s: f64,
+    pub per_axis: usize,
+    pub axes: usize,
+    pub total: usize,
+}
+
+/// A step between frames shorter than one sample.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "{step_s} s is shorter than one sample at {fs} Hz; frames step by whole samples, at least {} s",
+    1.0 / fs
+)]
+pub struct StepBelowSample {
+    pub step_s: f64,
+    pub fs: f64,
+}
+
+/// Lays whole frames over `n_samples` samples at `fs` Hz, for a recording
+/// of `axes` axes. A partial frame at the end is dropped. Frames start at
+/// whole samples, so a step shorter than one sample is refused, and so is
+/// a layout over [`MAX_FRAMES`] per axis or [`MAX_JOB_FRAMES`] in all.
 pub fn frames(
     n_samples: usize,
     fs: f64,
+    axes: usize,
     frame_s: f64,
     step_s: Option<f64>,
 ) -> Result<Vec<Frame>, AnalysisError> {
@@ -46,12 +81,22 @@ pub fn frames(
             message: format!("must be a positive number of seconds, got {frame_s}"),
         });
     }
+    let step_name = if step_s.is_some() {
+        "step_s"
+    } else {
+        "frame_s"
+    };
     let step_s = step_s.unwrap_or(frame_s);
     if !(step_s.is_finite() && step_s > 0.0) {
         return Err(AnalysisError::BadParameter {
             name: "step_s",
             message: format!("must be a positive number of seconds, got {step_s}"),
         });
+    }
+    // A relative slack for decimal steps: 0.002 s at 500 Hz is one sample
+    // even when the product rounds just below 1.
+    if step_s * fs < 1.0 - 1e-9 {
+        return Err(StepBelowSample { step_s, fs }.into());
     }
     let len = (frame_s * fs).round();
     if len < MIN_FRAME_SAMPLES as f64 {
@@ -72,14 +117,16 @@ pub fn frames(
     let len = len as usize;
     let step = ((step_s * fs).round() as usize).max(1);
     let count = (n_samples - len) / step + 1;
-    if count > MAX_FRAMES {
-        return Err(AnalysisError::BadParameter {
-            name: "step_s",
-            message: format!(
-                "{step_s} s steps make {count} frames per axis; at most {MAX_FRAMES} are analysed, \
-                 use a longer step"
-            ),
-        });
+    let total = count.saturating_mul(axes.max(1));
+    if count > MAX_FRAMES || total > MAX_JOB_FRAMES {
+        return Err(TooManyFrames {
+            name: step_name,
+            step_s,
+            per_axis: count,
+            axes: axes.max(1),
+            total,
+        }
+        .into());
     }
     Ok((0..count)
         .map(|index| {
@@ -102,7 +149,7 @@ mod tests {
     #[test]
     fn paper_layout_gives_back_to_back_frames() {
         // 930 000 samples at 500 Hz in 20 s frames (paper §4): 93 whole frames.
-        let f = frames(930_000, 500.0, 20.0, None).unwrap();
+        let f = frames(930_000, 500.0, 3, 20.0, None).unwrap();
         assert_eq!(f.len(), 93);
         assert_eq!(f[1].start, 10_000);
         assert_eq!((f[2].start_s, f[2].end_s), (40.0, 60.0));
@@ -111,11 +158,56 @@ mod tests {
 
     #[test]
     fn overlapping_frames_and_bad_parameters() {
-        let f = frames(1000, 10.0, 20.0, Some(5.0)).unwrap();
+        let f = frames(1000, 10.0, 1, 20.0, Some(5.0)).unwrap();
         assert_eq!(f.len(), (1000 - 200) / 50 + 1);
-        assert!(frames(100, 10.0, 20.0, None).is_err());
-        assert!(frames(1000, 10.0, 0.0, None).is_err());
-        assert!(frames(1000, 10.0, 20.0, Some(-1.0)).is_err());
-        assert!(frames(1000, 10.0, 1.0, None).is_err());
+        assert!(frames(100, 10.0, 1, 20.0, None).is_err());
+        assert!(frames(1000, 10.0, 1, 0.0, None).is_err());
+        assert!(frames(1000, 10.0, 1, 20.0, Some(-1.0)).is_err());
+        assert!(frames(1000, 10.0, 1, 1.0, None).is_err());
+    }
+
+    #[test]
+    fn work_per_job_is_bounded() {
+        // The audit's request: 120 s at 500 Hz, 3 axes, step 0.001 s.
+        let n = 60_000;
+        for tiny in [0.001, 1e-300, 5e-324] {
+            match frames(n, 500.0, 3, 20.0, Some(tiny)) {
+                Err(AnalysisError::StepBelowSample(_)) => {}
+                other => panic!("step {tiny}: {other:?}"),
+            }
+        }
+        // One sample is the finest step: 50 001 frames per axis, 150 003
+        // over three axes, within both caps.
+        assert_eq!(
+            frames(n, 500.0, 3, 20.0, Some(0.002)).unwrap().len(),
+            50_001
+        );
+        // 1 kHz for 200 s in one-sample steps: 180 001 frames per axis.
+        let err = frames(200_000, 1000.0, 1, 20.0, Some(0.001)).unwrap_err();
+        assert!(
+            matches!(
+                &err,
+                AnalysisError::TooManyFrames(TooManyFrames {
+                    name: "step_s",
+                    per_axis: 180_001,
+                    axes: 1,
+                    ..
+                })
+            ),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("180001 frames per axis"), "{err}");
+        // Under the per-axis cap but over the per-job one: 8 axes x 50 001.
+        let err = frames(n, 500.0, 8, 20.0, Some(0.002)).unwrap_err();
+        assert!(
+            matches!(&err, AnalysisError::TooManyFrames(t) if t.total == 400_008),
+            "{err:?}"
+        );
+        // Without a step, frame_s sets the count and is the parameter named.
+        let err = frames(100_000_000, 1000.0, 1, 0.064, None).unwrap_err();
+        assert!(
+            matches!(&err, AnalysisError::TooManyFrames(t) if t.name == "frame_s"),
+            "{err:?}"
+        );
     }
 }

@@ -17,7 +17,9 @@ use crate::allan::{self, AllanCurve, AllanError, Series, TauSpec};
 use crate::fit::{self, FitError, FitInput, FitParams, FitReport};
 use crate::recording::{Recording, Signal};
 
-pub use frames::{Frame, MIN_FRAME_SAMPLES, frames};
+pub use frames::{
+    Frame, MAX_FRAMES, MAX_JOB_FRAMES, MIN_FRAME_SAMPLES, StepBelowSample, TooManyFrames, frames,
+};
 pub use report::{AnalysisReport, AxisReport, FrameReport, InputSummary, UNITS};
 
 /// Parameters of one analysis.
@@ -60,6 +62,10 @@ pub enum AnalysisError {
         duration_s: f64,
         frame_s: f64,
     },
+    #[error("step_s: {0}")]
+    StepBelowSample(#[from] StepBelowSample),
+    #[error("{name}: {0}", name = .0.name)]
+    TooManyFrames(#[from] TooManyFrames),
     #[error("axis {axis}, {span}: {source}")]
     Allan {
         axis: String,
@@ -95,7 +101,13 @@ pub fn analyze(
 ) -> Result<AnalysisReport, AnalysisError> {
     let fs = rec.sample_rate_hz;
     let mut warnings = Vec::new();
-    let frames = match frames(rec.n_samples(), fs, params.frame_s, params.step_s) {
+    let frames = match frames(
+        rec.n_samples(),
+        fs,
+        rec.axes.len(),
+        params.frame_s,
+        params.step_s,
+    ) {
         Ok(f) => f,
         Err(e) if !params.require_frames => {
             warnings.push(format!("no frames: {e}"));

@@ -17,7 +17,8 @@ pub struct ServeArgs {
     /// SQLite database URL; the file is created if missing.
     #[arg(long, env = "GYROCAST_DB", default_value = "sqlite://gyrocast.db")]
     pub db: String,
-    /// Analysis threads (and jobs run at once) [default: all cores].
+    /// Analysis threads (and jobs run at once) [default: all cores]; 0 runs
+    /// the API only and leaves jobs in the queue.
     #[arg(long, env = "GYROCAST_WORKERS")]
     pub workers: Option<usize>,
     /// Largest accepted upload, MiB.
@@ -74,6 +75,12 @@ pub struct ServeArgs {
         hide = true
     )]
     pub webhook_max_attempts: u32,
+    /// Host names this server answers to besides loopback ones, when it
+    /// listens on loopback (e.g. the name a local reverse proxy forwards);
+    /// comma-separated. Other `Host` headers get 421, which stops DNS
+    /// rebinding.
+    #[arg(long, env = "GYROCAST_ALLOW_HOST", value_delimiter = ',')]
+    pub allow_host: Vec<String>,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GYROCAST_LOG_JSON")]
     pub log_json: bool,
@@ -133,6 +140,23 @@ impl ServeArgs {
                 message: "the backoff and the attempts must be at least 1".into(),
             });
         }
+        let mut allowed_hosts = Vec::with_capacity(self.allow_host.len());
+        for h in &self.allow_host {
+            let h = h.trim().trim_end_matches('.').to_ascii_lowercase();
+            let valid = !h.is_empty()
+                && h.len() <= 253
+                && h.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '-'));
+            if !valid {
+                return Err(CliError::Flag {
+                    flag: "allow-host",
+                    message: format!(
+                        "{h:?} is not a host name (letters, digits, dots and dashes, no port)"
+                    ),
+                });
+            }
+            allowed_hosts.push(h);
+        }
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
             addr: self.addr.clone(),
@@ -158,6 +182,7 @@ impl ServeArgs {
                 ..defaults.webhook_backoff
             },
             webhook_timeout: seconds("webhook-timeout-s", self.webhook_timeout_s)?,
+            allowed_hosts,
         })
     }
 }

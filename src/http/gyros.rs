@@ -359,14 +359,25 @@ pub async fn reanalyze(
     let mut jobs_params = Vec::with_capacity(runs.len());
     for r in &runs {
         let f = frame_s.unwrap_or(r.frame_s);
-        crate::analysis::frames(r.n_samples as usize, r.sample_rate_hz, f, step_s).map_err(
-            |e| match e {
-                crate::analysis::AnalysisError::BadParameter { name, message } => {
-                    ApiError::BadData(format!("parameter {name}: run {}: {message}", r.id))
-                }
-                other => ApiError::BadData(format!("parameter frame_s: run {}: {other}", r.id)),
-            },
-        )?;
+        crate::analysis::frames(
+            r.n_samples as usize,
+            r.sample_rate_hz,
+            r.axes.len(),
+            f,
+            step_s,
+        )
+        .map_err(|e| match e {
+            crate::analysis::AnalysisError::BadParameter { name, message } => {
+                ApiError::BadData(format!("parameter {name}: run {}: {message}", r.id))
+            }
+            crate::analysis::AnalysisError::TooManyFrames(t) => {
+                ApiError::param(t.name, format!("run {}: {t}", r.id))
+            }
+            crate::analysis::AnalysisError::StepBelowSample(s) => {
+                ApiError::param("step_s", format!("run {}: {s}", r.id))
+            }
+            other => ApiError::BadData(format!("parameter frame_s: run {}: {other}", r.id)),
+        })?;
         let params = serde_json::to_string(&JobParams {
             frame_s: f,
             step_s,
@@ -377,8 +388,12 @@ pub async fn reanalyze(
     }
     let (batch, ids) = state
         .store
-        .enqueue_batch(&jobs_params, state.limits.max_attempts)
-        .await?;
+        .enqueue_batch(
+            &jobs_params,
+            state.limits.max_attempts,
+            state.limits.max_queue,
+        )
+        .await??;
     let mut jobs = Vec::with_capacity(ids.len());
     for id in ids {
         if let Some(job) = state.store.job(id).await? {

@@ -260,12 +260,38 @@ impl From<crate::grey::GreyError> for ApiError {
     }
 }
 
+impl From<crate::storage::QueueFull> for ApiError {
+    /// 503 with Retry-After while the jobs would fit once the queue drains;
+    /// 422 when the request alone holds more jobs than the limit.
+    fn from(q: crate::storage::QueueFull) -> Self {
+        if q.is_permanent() {
+            ApiError::BadData(format!(
+                "the request would add {} jobs, more than the queue limit of {}; \
+                 nothing was stored: split the request, or raise the server's --max-queue",
+                q.adding, q.limit
+            ))
+        } else {
+            ApiError::Unavailable {
+                detail: format!(
+                    "the queue holds {} jobs (limit {}) and the request would add {}; \
+                     nothing was stored, retry later",
+                    q.depth, q.limit, q.adding
+                ),
+                retry_after_s: 30,
+            }
+        }
+    }
+}
+
 impl From<AnalysisError> for ApiError {
     fn from(e: AnalysisError) -> Self {
         match e {
             AnalysisError::BadParameter { name, message } => {
                 ApiError::BadData(format!("parameter {name}: {message}"))
             }
+            // The request asked for more work than any job may do.
+            AnalysisError::TooManyFrames(t) => ApiError::param(t.name, t.to_string()),
+            AnalysisError::StepBelowSample(s) => ApiError::param("step_s", s.to_string()),
             other => ApiError::BadData(other.to_string()),
         }
     }

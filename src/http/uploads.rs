@@ -14,6 +14,7 @@ use serde_json::json;
 use sha2::{Digest, Sha256};
 use tokio::sync::mpsc;
 
+use super::body::{DRAIN_BYTES, drain};
 use super::params::{Query, check_serial};
 use super::problem::ApiError;
 use super::state::AppState;
@@ -70,11 +71,15 @@ impl UploadSpec {
         let started_us = q.time_us("started_at")?.unwrap_or_else(now_us);
         let label = q.text("label").map(str::to_string);
         if let Some(l) = &label
-            && (l.chars().count() > MAX_LABEL_CHARS || l.chars().any(char::is_control))
+            && (l.chars().count() > MAX_LABEL_CHARS
+                || crate::safe_text::first_forbidden(l).is_some())
         {
             return Err(ApiError::param(
                 "label",
-                format!("at most {MAX_LABEL_CHARS} characters, no control characters"),
+                format!(
+                    "at most {MAX_LABEL_CHARS} characters of printable text \
+                     (no control or bidirectional characters)"
+                ),
             ));
         }
         let callback_url = q
@@ -148,12 +153,6 @@ fn media_type(headers: &HeaderMap) -> Option<String> {
         })
 }
 
-/// Past an error (or the size limit), at most this many more body bytes
-/// are read and discarded before answering. Answering while the client is
-/// still sending makes many clients report a broken connection instead of
-/// the problem; draining a bounded amount lets them read it.
-const DRAIN_BYTES: u64 = 8 * 1024 * 1024;
-
 /// The answer to a body that failed while being read: 408 when the client
 /// paused longer than the idle limit, else a 422 naming what was read.
 fn body_error(context: &str, e: &(dyn std::error::Error + 'static)) -> ApiError {
@@ -167,19 +166,6 @@ fn body_error(context: &str, e: &(dyn std::error::Error + 'static)) -> ApiError 
         cause = c.source();
     }
     ApiError::BadData(format!("{context}: {e}"))
-}
-
-/// Reads and discards up to [`DRAIN_BYTES`] of a body.
-pub(super) async fn drain(mut body: Body) {
-    let mut seen = 0u64;
-    while let Some(Ok(frame)) = body.frame().await {
-        if let Ok(chunk) = frame.into_data() {
-            seen += chunk.len() as u64;
-            if seen > DRAIN_BYTES {
-                break;
-            }
-        }
-    }
 }
 
 /// Reads and discards the rest of a multipart body, within [`DRAIN_BYTES`].
@@ -298,7 +284,12 @@ pub async fn upload(
     let new_run = parsed.into_new_run(&serial, &spec, format, idempotency_key);
     let outcome = state
         .store
-        .insert_upload(&new_run, &spec.job_params(), state.limits.max_attempts)
+        .insert_upload(
+            &new_run,
+            &spec.job_params(),
+            state.limits.max_attempts,
+            state.limits.max_queue,
+        )
         .await?;
     Ok(match outcome {
         UploadOutcome::Created { run, job } => {
@@ -317,8 +308,25 @@ pub async fn upload(
             axum::Json(json!({"run": views::run(&run), "job": job.as_ref().map(views::job)})),
         )
             .into_response(),
-        UploadOutcome::KeyReused { run_id } => return Err(key_reused(run_id)),
+        refused => return Err(refusal(refused)),
     })
+}
+
+/// The answer to an upload the store refused to write.
+fn refusal(outcome: UploadOutcome) -> ApiError {
+    match outcome {
+        UploadOutcome::KeyReused { run_id } => key_reused(run_id),
+        UploadOutcome::LabelDiffers { run_id, stored } => ApiError::Conflict(format!(
+            "run {run_id} already holds this recording with {}; a label is set once, \
+             nothing was stored (re-send without label, or delete the run first)",
+            match stored {
+                Some(l) => format!("label {l:?}"),
+                None => "no label".to_string(),
+            }
+        )),
+        UploadOutcome::QueueFull(q) => q.into(),
+        UploadOutcome::Created { .. } | UploadOutcome::Existing { .. } => ApiError::Internal,
+    }
 }
 
 fn key_reused(run_id: i64) -> ApiError {
@@ -427,13 +435,21 @@ async fn upload_batch(
     }
     let (batch_id, outcomes) = state
         .store
-        .insert_uploads(&runs, &spec.job_params(), state.limits.max_attempts, true)
+        .insert_uploads(
+            &runs,
+            &spec.job_params(),
+            state.limits.max_attempts,
+            state.limits.max_queue,
+            true,
+        )
         .await?;
     let mut out_runs = Vec::new();
     let mut out_jobs = Vec::new();
     for (o, r) in outcomes.iter().zip(&runs) {
         match o {
-            UploadOutcome::KeyReused { run_id } => return Err(key_reused(*run_id)),
+            refused @ (UploadOutcome::KeyReused { .. }
+            | UploadOutcome::LabelDiffers { .. }
+            | UploadOutcome::QueueFull(_)) => return Err(refusal(refused.clone())),
             UploadOutcome::Created { run, job } => {
                 state.metrics.upload(r.body_bytes as u64);
                 out_runs.push(views::run(run));
@@ -586,7 +602,13 @@ async fn parse_chunks(
                 min_samples: 0,
             },
         )?;
-        analysis::frames(rec.n_samples(), rec.sample_rate_hz, spec.frame_s, None)?;
+        analysis::frames(
+            rec.n_samples(),
+            rec.sample_rate_hz,
+            rec.axes.len(),
+            spec.frame_s,
+            None,
+        )?;
         hasher.update(spec.canonical(format).as_bytes());
         let sha256 = hasher
             .finalize()

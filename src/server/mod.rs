@@ -15,6 +15,7 @@ use thiserror::Error;
 use tokio::net::TcpListener;
 use tokio::sync::{Notify, watch};
 
+use crate::http::edge::EdgePolicy;
 use crate::http::{self, AppState, AuthPolicy, Limits};
 use crate::metrics::Metrics;
 use crate::storage::{Store, StoreError};
@@ -29,7 +30,8 @@ pub struct ServeConfig {
     pub addr: String,
     /// SQLite URL, e.g. `sqlite://gyrocast.db`.
     pub db: String,
-    /// CPU threads for analyses (and jobs run at once).
+    /// CPU threads for analyses (and jobs run at once); 0 serves the API
+    /// only, leaving jobs queued for another process.
     pub workers: usize,
     pub max_body_bytes: u64,
     pub lease: Duration,
@@ -56,6 +58,9 @@ pub struct ServeConfig {
     pub webhook_backoff: Backoff,
     /// Longest time one webhook POST may take.
     pub webhook_timeout: Duration,
+    /// Host names accepted in `Host` on a loopback bind besides loopback
+    /// names and addresses (lower case, without port).
+    pub allowed_hosts: Vec<String>,
 }
 
 impl Default for ServeConfig {
@@ -77,6 +82,7 @@ impl Default for ServeConfig {
             webhook_secret: None,
             webhook_backoff: Backoff::default(),
             webhook_timeout: Duration::from_secs(10),
+            allowed_hosts: Vec::new(),
         }
     }
 }
@@ -145,9 +151,6 @@ pub fn database_path(url: &str) -> Option<String> {
 
 impl Application {
     pub async fn build(config: ServeConfig) -> Result<Self, ServerError> {
-        if config.workers == 0 {
-            return Err(ServerError::Config("workers must be at least 1".into()));
-        }
         let lock = match database_path(&config.db) {
             Some(path) => Some(take_lock(&path)?),
             None => None,
@@ -202,7 +205,7 @@ impl Application {
             })
         };
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.workers)
+            .num_threads(config.workers.max(1))
             .thread_name(|i| format!("gyrocast-analysis-{i}"))
             .start_handler(|_| lower_thread_priority())
             .build()
@@ -221,6 +224,13 @@ impl Application {
             wake: Arc::new(Notify::new()),
             auth: Arc::new(AuthPolicy::new(beyond_loopback)),
             cache: Arc::default(),
+            edge: Arc::new(EdgePolicy {
+                loopback_only: !beyond_loopback,
+                allowed_hosts: config.allowed_hosts.clone(),
+                max_header_bytes: config.connections.max_header_bytes,
+                max_headers: config.connections.max_headers,
+                max_body_bytes: config.max_body_bytes,
+            }),
         };
         Ok(Application {
             listener,
@@ -253,18 +263,20 @@ impl Application {
         F: std::future::Future<Output = ()> + Send + 'static,
     {
         let (stop_tx, stop_rx) = watch::channel(false);
-        // A read-only database cannot take results: no workers then.
-        let workers = (!self.state.store.is_read_only()).then(|| {
-            tokio::spawn(worker::run_workers(
-                self.state.store.clone(),
-                self.pool.clone(),
-                self.worker.clone(),
-                self.state.wake.clone(),
-                self.state.metrics.clone(),
-                stop_rx.clone(),
-                self.grace,
-            ))
-        });
+        // A read-only database cannot take results: no workers then; nor
+        // with `--workers 0` (an API node only: jobs wait in the queue).
+        let workers =
+            (!self.state.store.is_read_only() && self.worker.concurrency > 0).then(|| {
+                tokio::spawn(worker::run_workers(
+                    self.state.store.clone(),
+                    self.pool.clone(),
+                    self.worker.clone(),
+                    self.state.wake.clone(),
+                    self.state.metrics.clone(),
+                    stop_rx.clone(),
+                    self.grace,
+                ))
+            });
         // Webhooks: a task of their own with their own client, so a slow
         // receiver never holds up an analysis.
         let deliveries = self.deliveries.clone().map(|config| {

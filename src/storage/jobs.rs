@@ -9,6 +9,7 @@ use sqlx::{Sqlite, Transaction};
 use super::deliveries::enqueue_delivery;
 use super::frames::FrameRow;
 use super::records::{BatchRecord, JOB_COLUMNS, JobRecord, JobStatus};
+use super::runs::{QueueFull, queue_depth_in};
 use super::{Store, StoreError, now_us};
 use sqlx::AssertSqlSafe;
 
@@ -108,14 +109,28 @@ impl Store {
     }
 
     /// Enqueues one job per (run, params JSON) as a new batch, in one
-    /// transaction; returns the batch id and the job ids.
+    /// transaction; returns the batch id and the job ids, or the refusal
+    /// when the jobs would take the queue past `max_queue` (counted in the
+    /// same transaction as the inserts).
     pub async fn enqueue_batch(
         &self,
         jobs: &[(i64, String)],
         max_attempts: i64,
-    ) -> Result<(i64, Vec<i64>), StoreError> {
+        max_queue: i64,
+    ) -> Result<Result<(i64, Vec<i64>), QueueFull>, StoreError> {
         let now = now_us();
-        let mut tx = self.pool.begin().await?;
+        // IMMEDIATE: the count must see every other writer's jobs.
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let depth = queue_depth_in(&mut tx).await?;
+        let adding = jobs.len() as i64;
+        if depth + adding > max_queue {
+            tx.rollback().await?;
+            return Ok(Err(QueueFull {
+                depth,
+                adding,
+                limit: max_queue,
+            }));
+        }
         let batch: i64 =
             sqlx::query_scalar("INSERT INTO batches (created_us) VALUES (?1) RETURNING id")
                 .bind(now)
@@ -137,7 +152,7 @@ impl Store {
             );
         }
         tx.commit().await?;
-        Ok((batch, ids))
+        Ok(Ok((batch, ids)))
     }
 
     pub async fn batch(&self, id: i64) -> Result<Option<BatchRecord>, StoreError> {

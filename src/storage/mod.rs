@@ -32,7 +32,7 @@ pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, JobParams};
 pub use keys::{KeyRecord, StoredKey};
 pub use records::{BatchRecord, GyroRecord, JobRecord, JobStatus, RunRecord};
-pub use runs::{NewRun, UploadOutcome};
+pub use runs::{NewRun, QueueFull, UploadOutcome};
 pub use samples::{decode_samples, encode_samples};
 
 #[derive(Debug, Error)]

@@ -49,6 +49,44 @@ pub enum UploadOutcome {
     KeyReused {
         run_id: i64,
     },
+    /// The same body and parameters were stored before under another
+    /// label: nothing was written (a label is not changed by re-sending).
+    LabelDiffers {
+        run_id: i64,
+        stored: Option<String>,
+    },
+    /// The new jobs would take the queue past its limit: nothing was
+    /// written.
+    QueueFull(QueueFull),
+}
+
+/// A refusal to enqueue: `depth` jobs are queued or running, and `adding`
+/// more would pass `limit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueueFull {
+    pub depth: i64,
+    pub adding: i64,
+    pub limit: i64,
+}
+
+impl QueueFull {
+    /// A request that adds more jobs than the limit can never succeed;
+    /// retrying later helps only the others.
+    pub fn is_permanent(&self) -> bool {
+        self.adding > self.limit
+    }
+}
+
+/// Jobs queued or running, read inside a write transaction so that the
+/// count and the inserts that follow it are one atomic step.
+pub(super) async fn queue_depth_in(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+) -> Result<i64, StoreError> {
+    Ok(
+        sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE status IN ('queued', 'running')")
+            .fetch_one(&mut **tx)
+            .await?,
+    )
 }
 
 impl Store {
@@ -59,9 +97,16 @@ impl Store {
         run: &NewRun,
         params_json: &str,
         max_attempts: i64,
+        max_queue: i64,
     ) -> Result<UploadOutcome, StoreError> {
         let (_, mut outcomes) = self
-            .insert_uploads(std::slice::from_ref(run), params_json, max_attempts, false)
+            .insert_uploads(
+                std::slice::from_ref(run),
+                params_json,
+                max_attempts,
+                max_queue,
+                false,
+            )
             .await?;
         outcomes
             .pop()
@@ -69,12 +114,15 @@ impl Store {
     }
 
     /// Stores several runs, each with its job, in one transaction; with
-    /// `batch` the new jobs share a new batch, whose id is returned.
+    /// `batch` the new jobs share a new batch, whose id is returned. The
+    /// new jobs are counted against `max_queue` inside the transaction,
+    /// so concurrent uploads can never take the queue past it.
     pub async fn insert_uploads(
         &self,
         runs: &[NewRun],
         params_json: &str,
         max_attempts: i64,
+        max_queue: i64,
         batch: bool,
     ) -> Result<(Option<i64>, Vec<UploadOutcome>), StoreError> {
         let now = now_us();
@@ -83,13 +131,15 @@ impl Store {
         // in WAL mode when another connection writes meanwhile (concurrent
         // uploads answered 500). Taking the write lock first waits instead.
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let depth = queue_depth_in(&mut tx).await?;
+        let mut adding = 0i64;
         // Created with the first new run, so a batch is never empty.
         let mut batch_id: Option<i64> = None;
         // (run id, new job id or None when the run existed already)
         let mut stored: Vec<(i64, Option<i64>)> = Vec::with_capacity(runs.len());
         for run in runs {
-            let existing: Option<(i64, String)> = sqlx::query_as(
-                "SELECT id, sha256 FROM runs WHERE serial = ?1 AND (sha256 = ?2 OR idempotency_key = ?3) \
+            let existing: Option<(i64, String, Option<String>)> = sqlx::query_as(
+                "SELECT id, sha256, label FROM runs WHERE serial = ?1 AND (sha256 = ?2 OR idempotency_key = ?3) \
                  ORDER BY sha256 = ?2 DESC LIMIT 1",
             )
             .bind(&run.serial)
@@ -98,15 +148,39 @@ impl Store {
             .fetch_optional(&mut *tx)
             .await?;
             match existing {
-                Some((id, sha)) if sha == run.sha256 => {
+                // Re-sent without a label, or with the same one: the same run.
+                Some((id, sha, label)) if sha == run.sha256 => {
+                    if run.label.is_some() && run.label != label {
+                        tx.rollback().await?;
+                        return Ok((
+                            None,
+                            vec![UploadOutcome::LabelDiffers {
+                                run_id: id,
+                                stored: label,
+                            }],
+                        ));
+                    }
                     stored.push((id, None));
                     continue;
                 }
-                Some((run_id, _)) => {
+                Some((run_id, _, _)) => {
                     tx.rollback().await?;
                     return Ok((None, vec![UploadOutcome::KeyReused { run_id }]));
                 }
                 None => {}
+            }
+            adding += 1;
+            if depth + adding > max_queue {
+                tx.rollback().await?;
+                let adding = runs.len() as i64;
+                return Ok((
+                    None,
+                    vec![UploadOutcome::QueueFull(QueueFull {
+                        depth,
+                        adding,
+                        limit: max_queue,
+                    })],
+                ));
             }
             if batch && batch_id.is_none() {
                 batch_id = Some(
