@@ -36,7 +36,7 @@ async fn a_stalled_body_gets_408_and_nothing_is_stored() {
     let app = quick_app().await;
     let mut s = TcpStream::connect(host(&app)).await.unwrap();
     let head = "POST /v1/gyros/SN-S1/runs?sample_rate_hz=100&input=rate&unit=deg/s HTTP/1.1\r\n\
-                Host: x\r\nContent-Type: text/csv\r\nContent-Length: 1000000\r\n\r\nrate\n0.1\n0.2\n";
+                Host: 127.0.0.1\r\nContent-Type: text/csv\r\nContent-Length: 1000000\r\n\r\nrate\n0.1\n0.2\n";
     s.write_all(head.as_bytes()).await.unwrap();
     let started = Instant::now();
     let answer = read_all(&mut s, Duration::from_secs(10))
@@ -65,7 +65,7 @@ async fn stalled_headers_are_cut_off_while_gets_go_on() {
     let mut slow = Vec::new();
     for _ in 0..12 {
         let mut s = TcpStream::connect(host(&app)).await.unwrap();
-        s.write_all(b"GET /v1/gyros HTTP/1.1\r\nHost: x\r\n")
+        s.write_all(b"GET /v1/gyros HTTP/1.1\r\nHost: 127.0.0.1\r\n")
             .await
             .unwrap();
         slow.push(s);
@@ -98,7 +98,7 @@ async fn oversized_headers_are_refused() {
     }
     let many: String = (0..200).map(|i| format!("x-h{i}: v\r\n")).collect();
     let mut s = TcpStream::connect(host(&app)).await.unwrap();
-    s.write_all(format!("GET /v1/gyros HTTP/1.1\r\nHost: x\r\n{many}\r\n").as_bytes())
+    s.write_all(format!("GET /v1/gyros HTTP/1.1\r\nHost: 127.0.0.1\r\n{many}\r\n").as_bytes())
         .await
         .unwrap();
     let answer = read_all(&mut s, Duration::from_secs(5))
@@ -123,7 +123,7 @@ async fn the_connection_cap_holds() {
     tokio::time::sleep(Duration::from_millis(200)).await;
     let mut extra = TcpStream::connect(host(&app)).await.unwrap();
     let _ = extra
-        .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+        .write_all(b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
         .await;
     let answer = read_all(&mut extra, Duration::from_secs(5)).await;
     assert_eq!(
@@ -148,7 +148,7 @@ fn sigterm_drains_within_the_grace_time() {
     std::io::Write::write_all(
         &mut stalled,
         b"POST /v1/gyros/SN-T/runs?sample_rate_hz=100&input=rate&unit=deg/s HTTP/1.1\r\n\
-          Host: x\r\nContent-Type: text/csv\r\nContent-Length: 999999\r\n\r\nrate\n0.1\n",
+          Host: 127.0.0.1\r\nContent-Type: text/csv\r\nContent-Length: 999999\r\n\r\nrate\n0.1\n",
     )
     .unwrap();
     std::thread::sleep(Duration::from_millis(200));

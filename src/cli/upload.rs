@@ -122,6 +122,10 @@ async fn upload(args: &UploadArgs) -> Result<(), CliError> {
         .query(&args.query(format))
         .header(CONTENT_TYPE, content_type)
         .header(CONTENT_LENGTH, len)
+        .header(
+            "X-Gyrocast-Client",
+            concat!("gyrocast-cli/", env!("CARGO_PKG_VERSION")),
+        )
         .body(reqwest::Body::from(file));
     if let Some(key) = &args.key {
         req = req.header(AUTHORIZATION, format!("Bearer {key}"));

@@ -15,8 +15,7 @@ use super::problem::ApiError;
 use super::state::AppState;
 use crate::auth::{PresentedKey, Role, required_role};
 
-/// Longest a refused request's body is read and discarded.
-const DRAIN_TIME: std::time::Duration = std::time::Duration::from_secs(5);
+use super::body::DRAIN_TIME;
 
 /// When keys are required.
 #[derive(Debug, Default)]
@@ -51,7 +50,7 @@ pub async fn require_key(State(state): State<AppState>, req: Request, next: Next
         Err(e) => {
             // Let a client that is still sending (an upload) finish, within
             // bounds, so it reads the 401/403 instead of a broken pipe.
-            let _ = tokio::time::timeout(DRAIN_TIME, super::uploads::drain(req.into_body())).await;
+            super::body::drain_for(req.into_body(), DRAIN_TIME).await;
             e.into_response()
         }
     }

@@ -4,9 +4,11 @@
 
 mod auth;
 mod batches;
+mod body;
 mod cache;
 mod charts;
 mod dashboard;
+pub mod edge;
 mod fleet;
 mod gyros;
 mod jobs;
@@ -24,6 +26,7 @@ use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
 use axum::http::{HeaderName, StatusCode};
 use axum::response::Response;
 use axum::routing::{get, post};
+use tower_http::decompression::RequestDecompressionLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::{RequestBodyTimeoutLayer, TimeoutLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
@@ -64,6 +67,7 @@ const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
 pub fn router(state: AppState) -> Router {
     let limits = state.limits.clone();
+    let edge = state.edge.clone();
     // Uploads stream large bodies: they get a long overall deadline and a
     // short one between body chunks (a stalled client); everything else
     // gets the short request deadline.
@@ -110,7 +114,12 @@ pub fn router(state: AppState) -> Router {
             auth::require_key,
         ))
         .with_state(state)
+        // Bodies are decoded before any handler reads them, so size limits
+        // count decoded bytes (a zip bomb gets 413).
+        .layer(RequestDecompressionLayer::new().gzip(true).zstd(true))
+        .layer(axum::middleware::from_fn_with_state(edge, edge::guard))
         .layer(axum::middleware::map_response(problem::problemize))
+        .layer(axum::middleware::map_response(edge::nosniff))
         .layer(
             TraceLayer::new_for_http()
                 .make_span_with(|req: &Request| {
@@ -126,10 +135,36 @@ pub fn router(state: AppState) -> Router {
                         .unwrap_or("-");
                     tracing::info_span!("request", method = %req.method(), route, request_id = id)
                 })
-                .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+                .on_response(DefaultOnResponse::new().level(tracing::Level::INFO))
+                .on_failure(log_failure),
         )
         .layer(PropagateRequestIdLayer::new(REQUEST_ID))
         .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+        .layer(axum::middleware::map_request(edge::sanitize_request_id))
+}
+
+/// 503s are expected (a full queue, a read-only database): WARN. Other
+/// server errors and failures: ERROR.
+fn log_failure(
+    class: tower_http::classify::ServerErrorsFailureClass,
+    latency: std::time::Duration,
+    _span: &tracing::Span,
+) {
+    use tower_http::classify::ServerErrorsFailureClass as F;
+    let ms = latency.as_millis() as u64;
+    match class {
+        F::StatusCode(s) if s == StatusCode::SERVICE_UNAVAILABLE => {
+            tracing::warn!(
+                status = s.as_u16(),
+                latency_ms = ms,
+                "request refused: unavailable"
+            )
+        }
+        F::StatusCode(s) => {
+            tracing::error!(status = s.as_u16(), latency_ms = ms, "request failed")
+        }
+        F::Error(e) => tracing::error!(error = %e, latency_ms = ms, "request failed"),
+    }
 }
 
 async fn not_found() -> Response {

@@ -63,7 +63,7 @@ impl Query {
     /// Parses `raw`, accepting only the names in `allowed`.
     pub fn parse(raw: Option<&str>, allowed: &[&str]) -> Result<Self, ApiError> {
         let mut values = HashMap::new();
-        for (k, v) in form_urlencoded::parse(raw.unwrap_or("").as_bytes()) {
+        for (k, v) in decode_pairs(raw.unwrap_or(""))? {
             if !allowed.contains(&k.as_ref()) {
                 let takes = if allowed.is_empty() {
                     "this endpoint takes no query parameters".to_string()
@@ -81,9 +81,10 @@ impl Query {
                     "is empty; give a value or leave the parameter out",
                 ));
             }
-            if values.insert(k.to_string(), v.to_string()).is_some() {
+            if values.contains_key(&k) {
                 return Err(ApiError::param(clip(&k), "given more than once"));
             }
+            values.insert(k, v);
         }
         Ok(Query { values })
     }
@@ -157,17 +158,56 @@ impl Query {
         self.text(name)
             .map(|t| {
                 parse_rfc3339(t).ok_or_else(|| {
-                    ApiError::param(name, format!("{:?} is not an RFC 3339 time", clip(t)))
+                    ApiError::param(
+                        name,
+                        format!(
+                            "{:?} is not an RFC 3339 time between 1970-01-01 and 2200-12-31",
+                            clip(t)
+                        ),
+                    )
                 })
             })
             .transpose()
     }
 }
 
-/// Parses RFC 3339 into microseconds since the epoch.
+/// `application/x-www-form-urlencoded` pairs, strictly: a name or value
+/// whose percent-decoded bytes are not UTF-8 is refused by name, where a
+/// lenient decoder would store U+FFFD in its place.
+fn decode_pairs(raw: &str) -> Result<Vec<(String, String)>, ApiError> {
+    let decode = |text: &str| -> Option<String> {
+        let plus = text.replace('+', " ");
+        percent_encoding::percent_decode_str(&plus)
+            .decode_utf8()
+            .ok()
+            .map(|c| c.into_owned())
+    };
+    raw.split('&')
+        .filter(|pair| !pair.is_empty())
+        .map(|pair| {
+            let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+            let name = decode(k)
+                .ok_or_else(|| ApiError::param("query", "a parameter name is not valid UTF-8"))?;
+            let value =
+                decode(v).ok_or_else(|| ApiError::param(clip(&name), "is not valid UTF-8"))?;
+            Ok((name, value))
+        })
+        .collect()
+}
+
+/// Earliest and latest accepted times: 1970-01-01 and 2200-12-31 (UTC).
+/// Beyond them a recording's date is a typo, and some clients cannot
+/// print the time back.
+pub const EARLIEST_US: i64 = 0;
+pub const LATEST_US: i64 = 7_289_654_399_999_999;
+
+/// Parses RFC 3339 into microseconds since the epoch, within
+/// [`EARLIEST_US`]..=[`LATEST_US`].
 pub fn parse_rfc3339(text: &str) -> Option<i64> {
     let t = OffsetDateTime::parse(text, &Rfc3339).ok()?;
-    i64::try_from(t.unix_timestamp_nanos() / 1000).ok()
+    i64::try_from(t.unix_timestamp_nanos() / 1000)
+        .ok()
+        .filter(|us| (EARLIEST_US..=LATEST_US).contains(us))
 }
 
 /// Formats microseconds since the epoch as RFC 3339 (UTC).
@@ -226,5 +266,35 @@ mod tests {
             Some(1_767_323_045_500_000)
         );
         assert_eq!(rfc3339(1_767_323_045_500_000), "2026-01-02T03:04:05.5Z");
+    }
+
+    #[test]
+    fn times_stay_within_1970_to_2200() {
+        assert_eq!(parse_rfc3339("1970-01-01T00:00:00Z"), Some(0));
+        assert_eq!(
+            parse_rfc3339("2200-12-31T23:59:59.999999Z"),
+            Some(LATEST_US)
+        );
+        assert!(!rfc3339(LATEST_US).is_empty());
+        for bad in [
+            "9999-12-31T23:59:59Z",
+            "0000-01-01T00:00:00Z",
+            "1969-12-31T23:59:59Z",
+            "2201-01-01T00:00:00Z",
+        ] {
+            assert_eq!(parse_rfc3339(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn invalid_utf8_is_refused_by_name() {
+        let err = Query::parse(Some("label=ok%FF"), &["label"]).unwrap_err();
+        assert!(
+            matches!(&err, ApiError::BadParameter { name, .. } if name == "label"),
+            "{err:?}"
+        );
+        let q = Query::parse(Some("label=caf%C3%A9+1&a=%2B"), &["label", "a"]).unwrap();
+        assert_eq!(q.text("label"), Some("café 1"));
+        assert_eq!(q.text("a"), Some("+"));
     }
 }

@@ -8,6 +8,7 @@ use tokio::sync::Notify;
 
 use super::auth::AuthPolicy;
 use super::cache::ResponseCache;
+use super::edge::EdgePolicy;
 use crate::metrics::Metrics;
 use crate::storage::Store;
 
@@ -36,4 +37,6 @@ pub struct AppState {
     pub wake: Arc<Notify>,
     pub auth: Arc<AuthPolicy>,
     pub cache: Arc<ResponseCache>,
+    /// Host, Origin and header checks before any route.
+    pub edge: Arc<EdgePolicy>,
 }

@@ -53,8 +53,11 @@ pub async fn serve(
     builder
         .timer(TokioTimer::new())
         .header_read_timeout(limits.header_timeout)
-        .max_header_size(limits.max_header_bytes)
-        .max_headers(limits.max_headers)
+        // The documented limits are enforced by the HTTP layer, which can
+        // answer them with problem+json; hyper's own (bare 431) sit 4x
+        // higher as the hard bound on a connection's buffer.
+        .max_header_size(4 * limits.max_header_bytes)
+        .max_headers(4 * limits.max_headers)
         .keep_alive(true);
     let stopped = async move {
         let _ = stop.wait_for(|s| *s).await;

@@ -47,6 +47,21 @@ impl TestApp {
     }
 }
 
+/// An HTTP client that says it is a program (`X-Gyrocast-Client`), as
+/// the CLI does: multipart posts without a key need it (a cross-site form
+/// cannot send it). Tests of that defence use a bare client.
+pub fn program_client() -> reqwest::Client {
+    let mut headers = reqwest::header::HeaderMap::new();
+    headers.insert(
+        "x-gyrocast-client",
+        reqwest::header::HeaderValue::from_static("tests"),
+    );
+    reqwest::Client::builder()
+        .default_headers(headers)
+        .build()
+        .expect("client")
+}
+
 /// Starts a server on 127.0.0.1:0 with a fresh database in a new temp dir.
 pub async fn spawn_app() -> TestApp {
     spawn_app_in(tempfile::tempdir().expect("temp dir"), |_| {}).await
@@ -75,7 +90,7 @@ pub async fn spawn_app_in(dir: tempfile::TempDir, tweak: impl FnOnce(&mut ServeC
     });
     TestApp {
         base: format!("http://{addr}"),
-        client: reqwest::Client::new(),
+        client: program_client(),
         dir,
         stop: Some(tx),
         handle: Some(handle),
@@ -142,6 +157,8 @@ pub fn simulate(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
 pub struct ServerProcess {
     pub child: Child,
     pub base: String,
+    /// Every line the server logged after its address (stderr).
+    pub log: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
 }
 
 impl ServerProcess {
@@ -167,8 +184,14 @@ impl ServerProcess {
             }
         };
         // Keep draining stderr so the child never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
-        ServerProcess { child, base }
+        let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let kept = log.clone();
+        std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                kept.lock().unwrap().push(line);
+            }
+        });
+        ServerProcess { child, base, log }
     }
 
     /// SIGTERM: the graceful stop a service manager sends.
