@@ -23,7 +23,34 @@ info:
     `type` (`/problems/<slug>`), `title`, `status` and a `detail` that names
     the offending parameter, line or column. Unknown query parameters are
     refused with 400 on every endpoint that takes a query string. Every
-    response carries an `x-request-id` header (a client-sent one is echoed).
+    response carries an `x-request-id` header: a client-sent one is echoed
+    when it is 1 to 128 characters of `A-Z a-z 0-9 . _ : -`, and replaced
+    by a fresh id otherwise. Every response carries
+    `X-Content-Type-Options: nosniff`.
+
+    Edge checks, before authentication, on every endpoint:
+
+    * On a loopback bind, `Host` must be a loopback name or address
+      (`localhost`, `*.localhost`, `127.0.0.0/8`, `[::1]`) or a name the
+      operator allowed with `--allow-host`; otherwise 421
+      (`/problems/host-not-allowed`). This stops DNS rebinding.
+    * A POST or DELETE whose `Origin` is not the server's own, or whose
+      `Sec-Fetch-Site` is neither `same-origin` nor `none`, is 403
+      (`/problems/cross-site`). So is a `multipart/form-data`,
+      `application/x-www-form-urlencoded` or `text/plain` POST that has
+      neither an `Authorization` header nor `X-Gyrocast-Client` (any value;
+      `X-Requested-With` also counts): a cross-site HTML form can send such
+      a post but cannot add either header. curl users of multipart batches
+      on a keyless server add `-H 'X-Gyrocast-Client: curl'`.
+    * More than 64 header fields or 32 KiB of request line and headers:
+      431 (`/problems/headers-too-large`).
+    * Two `Authorization` headers: 400.
+    * A `Content-Length` above the body limit: 413 at once, before any of
+      the body is read.
+    * `Content-Encoding: gzip` or `zstd` bodies are decoded, and the body
+      limit counts decoded bytes (a zip bomb gets 413); `identity` is
+      ignored; any other coding, or several, is 415
+      (`/problems/unsupported-encoding`).
 
     Example: upload a 100 Hz two-axis rate recording in deg/s, wait for its
     job, then read the N (angle random walk) history:
@@ -261,13 +288,21 @@ paths:
         * `multipart/form-data`: several recordings at once, each part
           `text/csv` or `application/octet-stream` (a part without a content
           type is CSV unless `format` names a binary layout). All parts share
-          the query parameters; the new jobs share a new batch. The
-          `Idempotency-Key` header is validated but not used for multipart
-          bodies (deduplication is by content hash only).
+          the query parameters; the new jobs share a new batch. An
+          `Idempotency-Key` applies to part k as `KEY#k`.
 
-        An upload whose body and parameters (or whose `Idempotency-Key`)
-        match a run already stored for this serial stores nothing and
-        answers 200 with that run.
+        An upload whose body and parameters (or whose `Idempotency-Key`
+        with the same body) match a run already stored for this serial
+        stores nothing and answers 200 with that run. A reused
+        `Idempotency-Key` with another body or other parameters is 422. A
+        label is set once: re-sending a stored body with a different
+        `label` is 409 and changes nothing (re-send it without `label`, or
+        with the same one, for the 200).
+
+        The queue limit (`--max-queue`) is checked in the transaction that
+        stores the jobs and counts every job the request adds: 503 with
+        `Retry-After` while they would fit once the queue drains, 422 when
+        the request alone holds more recordings than the limit.
       parameters:
         - $ref: '#/components/parameters/Serial'
         - name: sample_rate_hz
@@ -324,25 +359,27 @@ paths:
           in: query
           description: |
             Length of one analysis frame, s (positive). A frame must hold at
-            least 64 samples and the recording at least one frame.
+            least 64 samples and the recording at least one frame; at most
+            100 000 frames per axis and 300 000 per run are analysed (400
+            above, naming the count it would have made).
           schema:
             type: number
             exclusiveMinimum: 0
             default: 20
         - name: started_at
           in: query
-          description: RFC 3339 time the recording started (default the time of the upload); frame times are counted from it.
+          description: RFC 3339 time the recording started, between 1970-01-01 and 2200-12-31 (default the time of the upload); frame times are counted from it.
           schema:
             type: string
             format: date-time
         - name: label
           in: query
-          description: Free text kept with the run (1 to 200 characters, no control characters).
+          description: Free text kept with the run (1 to 200 characters of valid UTF-8; no control, bidirectional-control or invisible format characters).
           schema:
             type: string
             minLength: 1
             maxLength: 200
-            pattern: '^[^\x00-\x1F\x7F-\x9F]+$'
+            pattern: '^[^\x00-\x1F\x7F-\x9F\u061C\u200B-\u200F\u2028-\u202E\u2060-\u206F\uFEFF]+$'
         - name: callback_url
           in: query
           description: |
@@ -366,8 +403,9 @@ paths:
           in: header
           description: |
             A client key for this upload (1 to 200 visible ASCII characters).
-            A repeated key for the same serial answers 200 with the run
-            stored first under it, whatever the new body.
+            A repeated key with the same body and parameters answers 200
+            with the run stored first under it; with another body or other
+            parameters it is 422 and nothing is stored.
           schema:
             type: string
             minLength: 1
@@ -426,6 +464,8 @@ paths:
                   - $ref: '#/components/schemas/UploadBatchAccepted'
         '400':
           $ref: '#/components/responses/BadParameter'
+        '409':
+          $ref: '#/components/responses/Conflict'
         '413':
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
@@ -579,7 +619,10 @@ paths:
       description: |
         Queues one job per run, all in a new batch, with new analysis
         parameters (each run keeps its own `frame_s` unless one is given).
-        Takes no body.
+        Takes no body. Frames start at whole samples: `step_s` below one
+        sample period is 400, and so is a layout over 100 000 frames per
+        axis or 300 000 per run (the detail names the count). The jobs count
+        against the queue limit like uploads (503 or 422).
       parameters:
         - $ref: '#/components/parameters/Serial'
         - name: frame_s
@@ -590,7 +633,7 @@ paths:
             exclusiveMinimum: 0
         - name: step_s
           in: query
-          description: Step between frame starts, s (positive; default frame_s, i.e. no overlap).
+          description: Step between frame starts, s (at least one sample period; default frame_s, i.e. no overlap).
           schema:
             type: number
             exclusiveMinimum: 0
@@ -1213,7 +1256,7 @@ components:
           schema:
             $ref: '#/components/schemas/ProblemTooLarge'
     UnsupportedMediaType:
-      description: The body's content type is none of text/csv, application/octet-stream, multipart/form-data.
+      description: The body's content type is none of text/csv, application/octet-stream, multipart/form-data (`/problems/unsupported-media-type`), or its Content-Encoding is none of gzip, zstd, identity (`/problems/unsupported-encoding`).
       content:
         application/problem+json:
           schema:
@@ -1225,7 +1268,7 @@ components:
           schema:
             $ref: '#/components/schemas/ProblemBadData'
     Unavailable:
-      description: The database cannot be used right now; nothing was stored. Retry after `Retry-After` seconds.
+      description: The queue is full or the database cannot be used right now; nothing was stored. Retry after `Retry-After` seconds.
       headers:
         Retry-After:
           $ref: '#/components/headers/RetryAfter'
@@ -1251,7 +1294,7 @@ components:
           schema:
             $ref: '#/components/schemas/ProblemUnauthorized'
     Forbidden:
-      description: The key's role does not allow this request; `detail` names the role needed.
+      description: The key's role does not allow this request (`/problems/forbidden`; `detail` names the role needed), or a cross-site request was refused (`/problems/cross-site`).
       content:
         application/problem+json:
           schema:
@@ -1322,7 +1365,7 @@ components:
       allOf:
         - $ref: '#/components/schemas/Problem'
         - properties:
-            type: {const: /problems/unsupported-media-type}
+            type: {enum: [/problems/unsupported-media-type, /problems/unsupported-encoding]}
             status: {const: 415}
     ProblemBadData:
       allOf:
@@ -1352,7 +1395,7 @@ components:
       allOf:
         - $ref: '#/components/schemas/Problem'
         - properties:
-            type: {const: /problems/forbidden}
+            type: {enum: [/problems/forbidden, /problems/cross-site]}
             status: {const: 403}
     ProblemRequestTimeout:
       allOf:
