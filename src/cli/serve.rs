@@ -2,6 +2,7 @@
 //! service with its job workers, configured by flags or `GYROCAST_*`
 //! environment variables.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use clap::Args;
@@ -74,6 +75,23 @@ pub struct ServeArgs {
         hide = true
     )]
     pub webhook_max_attempts: u32,
+    /// Webhook targets to let through that are refused by default
+    /// (loopback, private, CGNAT, link-local, multicast ... addresses and
+    /// `localhost`): a host name (trusted whatever it resolves to), an
+    /// address, host:port, [v6]:port, or a CIDR network such as 10.0.0.0/8
+    /// or fd00::/8. Comma-separated; may be repeated; empty entries (an
+    /// empty variable) are ignored.
+    #[arg(
+        long,
+        env = "GYROCAST_WEBHOOK_ALLOW",
+        value_delimiter = ',',
+        value_name = "HOST|HOST:PORT|CIDR"
+    )]
+    pub webhook_allow: Vec<String>,
+    /// PEM file of CA certificates to trust for https webhooks, besides
+    /// the public roots (a lab's private CA).
+    #[arg(long, env = "GYROCAST_WEBHOOK_CA", value_name = "FILE")]
+    pub webhook_ca: Option<PathBuf>,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GYROCAST_LOG_JSON")]
     pub log_json: bool,
@@ -133,6 +151,19 @@ impl ServeArgs {
                 message: "the backoff and the attempts must be at least 1".into(),
             });
         }
+        let webhook_allow = self
+            .webhook_allow
+            .iter()
+            .filter(|entry| !entry.trim().is_empty())
+            .map(|entry| {
+                entry
+                    .parse()
+                    .map_err(|e: crate::webhook::AllowEntryError| CliError::Flag {
+                        flag: "webhook-allow",
+                        message: e.to_string(),
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let defaults = ServeConfig::default();
         Ok(ServeConfig {
             addr: self.addr.clone(),
@@ -158,6 +189,8 @@ impl ServeArgs {
                 ..defaults.webhook_backoff
             },
             webhook_timeout: seconds("webhook-timeout-s", self.webhook_timeout_s)?,
+            webhook_allow,
+            webhook_ca: self.webhook_ca.clone(),
         })
     }
 }
@@ -200,4 +233,62 @@ fn init_logging(json: bool) {
     } else {
         builder.try_init()
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> ServeArgs {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            args: ServeArgs,
+        }
+        Wrapper::parse_from(std::iter::once("gyrocast").chain(args.iter().copied())).args
+    }
+
+    #[test]
+    fn webhook_allow_takes_commas_and_repeats() {
+        let config = parse(&[
+            "--webhook-allow",
+            "10.0.0.5,lims.lab:8443",
+            "--webhook-allow",
+            "fd00::/8",
+            "--webhook-ca",
+            "/etc/lab-ca.pem",
+        ])
+        .config()
+        .unwrap();
+        let entries: Vec<String> = config.webhook_allow.iter().map(|e| e.to_string()).collect();
+        assert_eq!(entries, ["10.0.0.5", "lims.lab:8443", "fd00::/8"]);
+        assert_eq!(config.webhook_ca, Some(PathBuf::from("/etc/lab-ca.pem")));
+        assert!(
+            ServeArgs::default()
+                .config()
+                .unwrap()
+                .webhook_allow
+                .is_empty()
+        );
+        let empty = parse(&["--webhook-allow", "", "--webhook-allow", "lims,"]);
+        assert_eq!(empty.config().unwrap().webhook_allow.len(), 1);
+    }
+
+    #[test]
+    fn a_bad_allow_entry_names_the_flag_and_the_entry() {
+        let err = parse(&["--webhook-allow", "10.0.0.5,10.0.0.0/40"])
+            .config()
+            .unwrap_err();
+        assert!(matches!(
+            err,
+            CliError::Flag {
+                flag: "webhook-allow",
+                ..
+            }
+        ));
+        let text = err.to_string();
+        assert!(text.starts_with("--webhook-allow: "), "{text}");
+        assert!(text.contains("10.0.0.0/40"), "{text}");
+    }
 }

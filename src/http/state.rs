@@ -10,6 +10,7 @@ use super::auth::AuthPolicy;
 use super::cache::ResponseCache;
 use crate::metrics::Metrics;
 use crate::storage::Store;
+use crate::webhook::WebhookPolicy;
 
 /// Limits and policies of the HTTP side.
 #[derive(Debug, Clone)]
@@ -26,6 +27,8 @@ pub struct Limits {
     pub upload_timeout: std::time::Duration,
     /// Longest pause between two pieces of a request body (408 above).
     pub body_idle_timeout: std::time::Duration,
+    /// Where LIMS webhooks may go: a `callback_url` it refuses is a 400.
+    pub webhook_policy: Arc<WebhookPolicy>,
 }
 
 #[derive(Clone)]

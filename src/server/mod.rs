@@ -8,6 +8,7 @@ mod connections;
 
 use std::fs::File;
 use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -18,8 +19,8 @@ use tokio::sync::{Notify, watch};
 use crate::http::{self, AppState, AuthPolicy, Limits};
 use crate::metrics::Metrics;
 use crate::storage::{Store, StoreError};
-use crate::webhook::Backoff;
-use crate::worker::{self, DeliveryConfig, WorkerConfig};
+use crate::webhook::{AllowEntry, Backoff, WebhookPolicy};
+use crate::worker::{self, DeliveryConfig, Senders, WorkerConfig};
 
 pub use connections::ConnectionLimits;
 
@@ -56,6 +57,11 @@ pub struct ServeConfig {
     pub webhook_backoff: Backoff,
     /// Longest time one webhook POST may take.
     pub webhook_timeout: Duration,
+    /// Webhook targets let through that the default policy refuses
+    /// (loopback, private, link-local ... addresses).
+    pub webhook_allow: Vec<AllowEntry>,
+    /// PEM file of extra CA certificates trusted for https webhooks.
+    pub webhook_ca: Option<PathBuf>,
 }
 
 impl Default for ServeConfig {
@@ -77,6 +83,8 @@ impl Default for ServeConfig {
             webhook_secret: None,
             webhook_backoff: Backoff::default(),
             webhook_timeout: Duration::from_secs(10),
+            webhook_allow: Vec::new(),
+            webhook_ca: None,
         }
     }
 }
@@ -103,6 +111,30 @@ pub enum ServerError {
     Pool(String),
     #[error("configuration: {0}")]
     Config(String),
+    #[error("--webhook-ca {}: {reason}", .path.display())]
+    WebhookCa { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Webhooks(#[from] worker::DeliveryError),
+}
+
+/// Webhook deliveries in flight at once, in all and to one `host:port`.
+const WEBHOOK_CONCURRENCY: usize = 64;
+const WEBHOOK_PER_TARGET: usize = 4;
+
+/// The certificates of the `--webhook-ca` file.
+fn webhook_roots(path: &Path) -> Result<Vec<reqwest::Certificate>, ServerError> {
+    let error = |reason: String| ServerError::WebhookCa {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let pem = std::fs::read(path).map_err(|e| error(e.to_string()))?;
+    let roots = reqwest::Certificate::from_pem_bundle(&pem).map_err(|e| error(e.to_string()))?;
+    if roots.is_empty() {
+        return Err(error(
+            "no PEM certificate (-----BEGIN CERTIFICATE-----) in it".into(),
+        ));
+    }
+    Ok(roots)
 }
 
 /// A job whose run was cut short by the death of the whole process this
@@ -180,9 +212,27 @@ impl Application {
                 config.addr, config.db
             )));
         }
+        let webhook_policy = Arc::new(WebhookPolicy::new(config.webhook_allow.clone()));
+        if !config.webhook_allow.is_empty() {
+            let allowed: Vec<String> = config.webhook_allow.iter().map(|e| e.to_string()).collect();
+            tracing::info!(allow = %allowed.join(","), "webhook targets allowed beyond the default policy");
+        }
         let deliveries = if store.is_read_only() {
             None
         } else {
+            let roots = match &config.webhook_ca {
+                Some(path) => webhook_roots(path)?,
+                None => Vec::new(),
+            };
+            // Built here, so a CA file rustls refuses stops the start.
+            let senders = Senders::build(webhook_policy.clone(), config.webhook_timeout, &roots)
+                .map_err(|e| match &config.webhook_ca {
+                    Some(path) => ServerError::WebhookCa {
+                        path: path.clone(),
+                        reason: e.to_string(),
+                    },
+                    None => ServerError::Webhooks(e),
+                })?;
             let secret = match &config.webhook_secret {
                 Some(s) if s.is_empty() => {
                     return Err(ServerError::Config("the webhook secret is empty".into()));
@@ -193,12 +243,13 @@ impl Application {
             Some(DeliveryConfig {
                 secret: Arc::new(secret),
                 backoff: config.webhook_backoff,
-                timeout: config.webhook_timeout,
                 poll: config
                     .webhook_backoff
                     .base
-                    .clamp(Duration::from_millis(20), Duration::from_millis(500)),
-                concurrency: 8,
+                    .clamp(Duration::from_millis(20), Duration::from_millis(250)),
+                concurrency: WEBHOOK_CONCURRENCY,
+                per_target: WEBHOOK_PER_TARGET,
+                senders,
             })
         };
         let pool = rayon::ThreadPoolBuilder::new()
@@ -216,6 +267,7 @@ impl Application {
                 request_timeout: config.request_timeout,
                 upload_timeout: config.upload_timeout,
                 body_idle_timeout: config.body_idle_timeout,
+                webhook_policy,
             }),
             metrics: Arc::new(Metrics::default()),
             wake: Arc::new(Notify::new()),

@@ -1,7 +1,9 @@
 //! Durable webhook deliveries: a delivery is created in the transaction
-//! that makes its job final ([`enqueue_delivery`]), picked when due,
-//! and every attempt is recorded with its outcome and the next retry.
-//! Also the deployment's webhook secret, kept in `settings`.
+//! that makes its job final ([`enqueue_delivery`]), picked when due (the
+//! sender says which deliveries and targets it is busy with, so those are
+//! passed over), and every attempt is recorded with its outcome, its class
+//! and the next retry. Also the deployment's webhook secret, kept in
+//! `settings`.
 
 use sqlx::{Row, Sqlite, Transaction};
 
@@ -14,6 +16,8 @@ pub struct DueDelivery {
     pub id: i64,
     pub delivery_id: String,
     pub url: String,
+    /// `host:port` of the URL ([`webhook::target_of`]).
+    pub target: String,
     pub event: String,
     pub body: String,
     /// Attempts made so far.
@@ -25,6 +29,8 @@ pub struct DueDelivery {
 pub struct DeliveryAttempt {
     pub at_us: i64,
     pub http_status: Option<i64>,
+    /// `webhook::class`: "2xx" ... "5xx", "timeout", "connect", ...
+    pub class: String,
     pub error: Option<String>,
     pub duration_ms: i64,
 }
@@ -44,6 +50,8 @@ pub struct CallbackRecord {
 pub struct AttemptOutcome {
     pub at_us: i64,
     pub http_status: Option<u16>,
+    /// `webhook::class` of the outcome.
+    pub class: &'static str,
     pub error: Option<String>,
     pub duration_ms: i64,
     /// The receiver took it (any 2xx).
@@ -53,6 +61,9 @@ pub struct AttemptOutcome {
 }
 
 const SECRET_SETTING: &str = "webhook_secret";
+
+/// `at_us, http_status, error, duration_ms, class` of `delivery_attempts`.
+type AttemptRow = (i64, Option<i64>, Option<String>, i64, Option<String>);
 
 /// Creates the `job.finished` delivery of `job_id` if the job is final and
 /// has a callback URL (once per job). Call inside the transaction that
@@ -91,9 +102,10 @@ pub(super) async fn enqueue_delivery(
     });
     let now = now_us();
     let delivery_id = new_delivery_id(job_id, now);
+    let target = target_of_text(&url);
     sqlx::query(
-        "INSERT INTO deliveries (delivery_id, job_id, url, event, body, state, next_attempt_us, created_us) \
-         VALUES (?1, ?2, ?3, ?4, ?5, 'pending', ?6, ?6) ON CONFLICT(job_id, event) DO NOTHING",
+        "INSERT INTO deliveries (delivery_id, job_id, url, event, body, state, next_attempt_us, created_us, target) \
+         VALUES (?1, ?2, ?3, ?4, ?5, 'pending', ?6, ?6, ?7) ON CONFLICT(job_id, event) DO NOTHING",
     )
     .bind(delivery_id)
     .bind(job_id)
@@ -101,9 +113,60 @@ pub(super) async fn enqueue_delivery(
     .bind(webhook::EVENT_JOB_FINISHED)
     .bind(body)
     .bind(now)
+    .bind(target)
     .execute(&mut **tx)
     .await?;
     Ok(())
+}
+
+/// The target of a stored URL; a URL that does not parse (it was checked
+/// at upload) gets its own text, so it still has a target of its own.
+fn target_of_text(url: &str) -> String {
+    url::Url::parse(url)
+        .map(|u| webhook::target_of(&u))
+        .unwrap_or_else(|_| url.to_string())
+}
+
+/// The class of an attempt recorded before classes were kept.
+fn legacy_class(http_status: Option<i64>) -> String {
+    match http_status.and_then(|s| u16::try_from(s).ok()) {
+        Some(s) => webhook::class::of_status(s).to_string(),
+        None => webhook::class::ERROR.to_string(),
+    }
+}
+
+/// Which pending deliveries [`Store::due_deliveries`] and
+/// [`Store::next_due_us`] pass over: those being sent, and those to
+/// targets that have as many in flight as they may.
+#[derive(Debug, Clone, Default)]
+pub struct BusyDeliveries {
+    pub ids: Vec<i64>,
+    pub targets: Vec<String>,
+}
+
+impl BusyDeliveries {
+    fn json(&self) -> (String, String) {
+        (
+            serde_json::to_string(&self.ids).unwrap_or_else(|_| "[]".into()),
+            serde_json::to_string(&self.targets).unwrap_or_else(|_| "[]".into()),
+        )
+    }
+}
+
+/// The condition "pending and not busy", with the ids and targets of
+/// [`BusyDeliveries`] bound as two JSON arrays (so the statement is the
+/// same whatever their size): `?2` and `?3` in `due_deliveries`, `?1` and
+/// `?2` in `next_due_us`.
+macro_rules! pending_not_busy {
+    ($ids:literal, $targets:literal) => {
+        concat!(
+            "state = 'pending' AND id NOT IN (SELECT value FROM json_each(",
+            $ids,
+            ")) AND (target IS NULL OR target NOT IN (SELECT value FROM json_each(",
+            $targets,
+            ")))"
+        )
+    };
 }
 
 /// `d<job>-<random hex>`: unique, and the same on every retry.
@@ -118,32 +181,76 @@ fn new_delivery_id(job_id: i64, now: i64) -> String {
 }
 
 impl Store {
-    /// Pending deliveries due by `now_us`, oldest due first.
+    /// Pending deliveries due by `now_us`, oldest due first, passing
+    /// over the `busy` ones.
     pub async fn due_deliveries(
         &self,
         now_us: i64,
         limit: i64,
+        busy: &BusyDeliveries,
     ) -> Result<Vec<DueDelivery>, StoreError> {
-        let rows = sqlx::query(
-            "SELECT id, delivery_id, url, event, body, attempts FROM deliveries \
-             WHERE state = 'pending' AND next_attempt_us <= ?1 ORDER BY next_attempt_us, id LIMIT ?2",
-        )
+        let (ids, targets) = busy.json();
+        let rows = sqlx::query(concat!(
+            "SELECT id, delivery_id, url, target, event, body, attempts FROM deliveries WHERE ",
+            pending_not_busy!("?2", "?3"),
+            " AND next_attempt_us <= ?1 ORDER BY next_attempt_us, id LIMIT ?4"
+        ))
         .bind(now_us)
+        .bind(ids)
+        .bind(targets)
         .bind(limit)
         .fetch_all(&self.reads)
         .await?;
         rows.iter()
             .map(|r| {
+                let url: String = r.try_get("url")?;
+                let target = r
+                    .try_get::<Option<String>, _>("target")?
+                    .unwrap_or_else(|| target_of_text(&url));
                 Ok(DueDelivery {
                     id: r.try_get("id")?,
                     delivery_id: r.try_get("delivery_id")?,
-                    url: r.try_get("url")?,
+                    url,
+                    target,
                     event: r.try_get("event")?,
                     body: r.try_get("body")?,
                     attempts: r.try_get("attempts")?,
                 })
             })
             .collect()
+    }
+
+    /// When the next pending delivery not `busy` is due, microseconds.
+    pub async fn next_due_us(&self, busy: &BusyDeliveries) -> Result<Option<i64>, StoreError> {
+        let (ids, targets) = busy.json();
+        Ok(sqlx::query_scalar(concat!(
+            "SELECT MIN(next_attempt_us) FROM deliveries WHERE ",
+            pending_not_busy!("?1", "?2")
+        ))
+        .bind(ids)
+        .bind(targets)
+        .fetch_one(&self.reads)
+        .await?)
+    }
+
+    /// Fills in the target of pending deliveries stored before targets
+    /// were kept; returns how many.
+    pub async fn fill_delivery_targets(&self) -> Result<u64, StoreError> {
+        let rows: Vec<(i64, String)> = sqlx::query_as(
+            "SELECT id, url FROM deliveries WHERE state = 'pending' AND target IS NULL",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let mut tx = self.pool.begin().await?;
+        for (id, url) in &rows {
+            sqlx::query("UPDATE deliveries SET target = ?1 WHERE id = ?2")
+                .bind(target_of_text(url))
+                .bind(id)
+                .execute(&mut *tx)
+                .await?;
+        }
+        tx.commit().await?;
+        Ok(rows.len() as u64)
     }
 
     /// Records one attempt and the delivery's new state, in one transaction.
@@ -160,8 +267,8 @@ impl Store {
         .fetch_one(&mut *tx)
         .await?;
         sqlx::query(
-            "INSERT INTO delivery_attempts (delivery_id, attempt, at_us, http_status, error, duration_ms) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            "INSERT INTO delivery_attempts (delivery_id, attempt, at_us, http_status, error, duration_ms, class) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
         )
         .bind(delivery)
         .bind(attempt)
@@ -169,6 +276,7 @@ impl Store {
         .bind(outcome.http_status.map(i64::from))
         .bind(&outcome.error)
         .bind(outcome.duration_ms)
+        .bind(outcome.class)
         .execute(&mut *tx)
         .await?;
         let (state, next, finished) = match (outcome.delivered, outcome.retry_at_us) {
@@ -214,8 +322,8 @@ impl Store {
                 attempts: Vec::new(),
             }));
         };
-        let attempts: Vec<(i64, Option<i64>, Option<String>, i64)> = sqlx::query_as(
-            "SELECT at_us, http_status, error, duration_ms FROM delivery_attempts \
+        let attempts: Vec<AttemptRow> = sqlx::query_as(
+            "SELECT at_us, http_status, error, duration_ms, class FROM delivery_attempts \
              WHERE delivery_id = ?1 ORDER BY attempt",
         )
         .bind(id)
@@ -227,12 +335,15 @@ impl Store {
             delivery_id: Some(delivery_id),
             attempts: attempts
                 .into_iter()
-                .map(|(at_us, http_status, error, duration_ms)| DeliveryAttempt {
-                    at_us,
-                    http_status,
-                    error,
-                    duration_ms,
-                })
+                .map(
+                    |(at_us, http_status, error, duration_ms, class)| DeliveryAttempt {
+                        at_us,
+                        http_status,
+                        class: class.unwrap_or_else(|| legacy_class(http_status)),
+                        error,
+                        duration_ms,
+                    },
+                )
                 .collect(),
         }))
     }

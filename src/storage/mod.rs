@@ -26,7 +26,9 @@ use sqlx::sqlite::{
 };
 use thiserror::Error;
 
-pub use deliveries::{AttemptOutcome, CallbackRecord, DeliveryAttempt, DueDelivery};
+pub use deliveries::{
+    AttemptOutcome, BusyDeliveries, CallbackRecord, DeliveryAttempt, DueDelivery,
+};
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, JobParams};

@@ -8,6 +8,6 @@ mod deliveries;
 mod results;
 mod runner;
 
-pub use deliveries::{DeliveryConfig, DeliveryError, run_deliveries};
+pub use deliveries::{DeliveryConfig, DeliveryError, PolicyResolver, Senders, run_deliveries};
 pub use results::{CACHED_HORIZON, DEFAULT_HORIZON, forecasts_for, frame_rows};
 pub use runner::{WorkerConfig, refresh_forecasts, run_workers};
