@@ -351,17 +351,28 @@ paths:
             HMAC-SHA256 (`X-Gyrocast-Signature: sha256=<hex>`, plus
             `X-Gyrocast-Delivery` and `X-Gyrocast-Event: job.finished`),
             retried with exponential backoff until a 2xx answer (at most 10
-            attempts). An absolute `http://` URL of at most 2000 characters
-            without control characters; `https://` is refused (400): put a
-            TLS-terminating proxy in front of the receiver. Every new job of
-            a multipart batch gets it; an upload answered 200 (already
-            stored) creates no job and so no callback.
+            attempts). An absolute `http://` or `https://` URL of at most
+            2000 characters, without control characters and without
+            credentials (`user:password@` is refused: authenticate
+            deliveries by their signature). Every new job of a multipart
+            batch gets it; an upload answered 200 (already stored) creates
+            no job and so no callback.
+
+            The webhook policy refuses (400, naming the rule) targets that
+            are loopback, private (RFC 1918, fc00::/7), shared (CGNAT,
+            100.64.0.0/10), link-local, multicast, unspecified, 0.0.0.0/8
+            or broadcast addresses, in any spelling (`2130706433`,
+            `0177.0.0.1`, `127.1`, `[::ffff:127.0.0.1]` ...), the names
+            `localhost` and `*.localhost`, and names that resolve only to
+            such addresses, unless the operator allows them
+            (`--webhook-allow`). The addresses are checked again when each
+            delivery connects.
           schema:
             type: string
             format: uri
             minLength: 8
             maxLength: 2000
-            pattern: '^[hH][tT][tT][pP]://[^\x00-\x1F\x7F-\x9F]+$'
+            pattern: '^[hH][tT][tT][pP][sS]?://[^\x00-\x1F\x7F-\x9F]+$'
         - name: Idempotency-Key
           in: header
           description: |
@@ -425,7 +436,17 @@ paths:
                   - $ref: '#/components/schemas/UploadCreated'
                   - $ref: '#/components/schemas/UploadBatchAccepted'
         '400':
-          $ref: '#/components/responses/BadParameter'
+          description: |
+            A query parameter (or the Idempotency-Key header) is missing,
+            unknown, repeated or malformed, or `callback_url` is refused:
+            its form, credentials in it, or the webhook policy (`detail`
+            names the rule, e.g. "parameter callback_url: 127.0.0.1 is a
+            loopback address; allow it with --webhook-allow"). Nothing is
+            stored.
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/ProblemBadParameter'
         '413':
           $ref: '#/components/responses/PayloadTooLarge'
         '415':
@@ -1523,34 +1544,66 @@ components:
       additionalProperties: false
     Callback:
       type: object
-      required: [url, state, delivery_id, attempts]
+      description: |
+        A job's webhook. Every key sees where it goes (`origin`), its state
+        and per attempt the time and `class`; the operator (an admin key,
+        or anyone when the server runs without keys on loopback) also sees
+        the whole `url` and each attempt's HTTP status, error text and
+        duration (`detail: full`). Other keys get `detail: summary`, so
+        that the outcome of a delivery cannot be used to probe a network
+        and a token in the URL's path or query is not shown.
+      required: [origin, state, delivery_id, attempt_count, detail, attempts]
       properties:
-        url: {type: string, maxLength: 2000}
+        url:
+          type: string
+          maxLength: 2000
+          description: The callback URL as given (`detail` full only).
+        origin:
+          type: string
+          description: '`scheme://host[:port]` of the callback URL.'
         state:
           type: string
           enum: [pending, delivered, failed]
-          description: pending until a 2xx answer (also while the job runs); failed after the last attempt.
+          description: pending until a 2xx answer (also while the job runs); failed after the last attempt, or at once when the webhook policy refuses the target.
         delivery_id:
           type: [string, 'null']
           description: The `X-Gyrocast-Delivery` header, the same on every retry; null until the job ends.
+        attempt_count: {type: integer, minimum: 0}
+        detail:
+          type: string
+          enum: [full, summary]
+          description: full for the operator; summary for read and write keys.
         attempts:
           type: array
           items: {$ref: '#/components/schemas/DeliveryAttempt'}
       additionalProperties: false
     DeliveryAttempt:
       type: object
-      required: [at, status, error, duration_ms]
+      required: [at, class]
       properties:
         at: {$ref: '#/components/schemas/Time'}
+        class:
+          type: string
+          enum: [1xx, 2xx, 3xx, 4xx, 5xx, timeout, connect, refused-by-policy, error]
+          description: |
+            How the attempt ended: the class of the receiver's HTTP status
+            (only 2xx counts as delivered); `timeout` (no answer within
+            `--webhook-timeout-s`); `connect` (no connection: refused,
+            unreachable, name not resolved, TLS certificate not trusted);
+            `refused-by-policy` (the webhook policy refused the target: the
+            delivery fails without retries); `error` (anything else).
         status:
           type: [integer, 'null']
           minimum: 100
           maximum: 599
-          description: The receiver's HTTP status; null when no answer came.
+          description: The receiver's HTTP status; null when no answer came (`detail` full only).
         error:
           type: [string, 'null']
-          description: Why the attempt did not count as delivered (non-2xx status, connection refused, timeout).
-        duration_ms: {type: integer, minimum: 0}
+          description: Why the attempt did not count as delivered (`detail` full only).
+        duration_ms:
+          type: integer
+          minimum: 0
+          description: How long the attempt took, ms (`detail` full only).
       additionalProperties: false
     JobList:
       type: object

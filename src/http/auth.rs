@@ -2,7 +2,8 @@
 //! Keys are required once any key exists (revoked ones count, so revoking
 //! the last key does not open the server) and always when the server
 //! listens on a non-loopback address. `/healthz`, `/readyz` and the API
-//! description stay open.
+//! description stay open. A request that passes carries its [`Caller`] in
+//! its extensions, for handlers that show more to admins.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -17,6 +18,22 @@ use crate::auth::{PresentedKey, Role, required_role};
 
 /// Longest a refused request's body is read and discarded.
 const DRAIN_TIME: std::time::Duration = std::time::Duration::from_secs(5);
+
+/// Who made a request, as the key check found it; in the request's
+/// extensions past [`require_key`] (not on the open endpoints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Caller {
+    /// The key's role; `None` in keyless mode (no key exists and the
+    /// server listens on loopback only), where anyone is the operator.
+    pub role: Option<Role>,
+}
+
+impl Caller {
+    /// True for the operator: an admin key, or anyone in keyless mode.
+    pub fn is_operator(&self) -> bool {
+        self.role.is_none_or(|r| r == Role::Admin)
+    }
+}
 
 /// When keys are required.
 #[derive(Debug, Default)]
@@ -37,7 +54,7 @@ impl AuthPolicy {
     }
 }
 
-pub async fn require_key(State(state): State<AppState>, req: Request, next: Next) -> Response {
+pub async fn require_key(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
     let Some(needed) = required_role(req.method(), req.uri().path()) else {
         return next.run(req).await;
     };
@@ -47,7 +64,10 @@ pub async fn require_key(State(state): State<AppState>, req: Request, next: Next
     let path = req.uri().path().to_string();
     let authorization = req.headers().get(header::AUTHORIZATION).cloned();
     match check(&state, authorization, needed, &method, &path).await {
-        Ok(()) => next.run(req).await,
+        Ok(role) => {
+            req.extensions_mut().insert(Caller { role });
+            next.run(req).await
+        }
         Err(e) => {
             // Let a client that is still sending (an upload) finish, within
             // bounds, so it reads the 401/403 instead of a broken pipe.
@@ -57,17 +77,18 @@ pub async fn require_key(State(state): State<AppState>, req: Request, next: Next
     }
 }
 
+/// The caller's role when the request may go on; `None` in keyless mode.
 async fn check(
     state: &AppState,
     authorization: Option<HeaderValue>,
     needed: Role,
     method: &Method,
     path: &str,
-) -> Result<(), ApiError> {
+) -> Result<Option<Role>, ApiError> {
     let policy = &state.auth;
     if !policy.always && !policy.keys_exist.load(Ordering::Relaxed) {
         if state.store.key_count().await? == 0 {
-            return Ok(());
+            return Ok(None);
         }
         policy.keys_exist.store(true, Ordering::Relaxed);
     }
@@ -105,5 +126,5 @@ async fn check(
             stored.role, method, path
         )));
     }
-    Ok(())
+    Ok(Some(stored.role))
 }

@@ -1,10 +1,12 @@
-//! `GET /v1/jobs`, `GET /v1/jobs/{id}` (with its webhook `callback`),
+//! `GET /v1/jobs`, `GET /v1/jobs/{id}` (with its webhook `callback`, in
+//! full for the operator, as states and classes for other keys),
 //! `POST /v1/jobs/{id}/cancel`.
 
-use axum::Json;
 use axum::extract::{RawQuery, State};
+use axum::{Extension, Json};
 use serde_json::{Value, json};
 
+use super::auth::Caller;
 use super::params::{PathId, Query, check_serial};
 use super::problem::ApiError;
 use super::state::AppState;
@@ -13,6 +15,7 @@ use crate::storage::{JobFilter, JobStatus};
 
 pub async fn get(
     State(state): State<AppState>,
+    caller: Option<Extension<Caller>>,
     PathId(id): PathId,
 ) -> Result<Json<Value>, ApiError> {
     let job = state
@@ -22,7 +25,9 @@ pub async fn get(
         .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))?;
     let callback = state.store.job_callback(id).await?;
     let mut body = views::job(&job);
-    body["callback"] = views::callback(callback.as_ref());
+    // Without a caller (cannot happen behind `require_key`) the least is shown.
+    let full = caller.is_some_and(|Extension(c)| c.is_operator());
+    body["callback"] = views::callback(callback.as_ref(), full);
     Ok(Json(body))
 }
 

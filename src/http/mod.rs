@@ -5,6 +5,7 @@
 mod auth;
 mod batches;
 mod cache;
+mod callback_guard;
 mod charts;
 mod dashboard;
 mod fleet;
@@ -28,7 +29,7 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::timeout::{RequestBodyTimeoutLayer, TimeoutLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
-pub use auth::AuthPolicy;
+pub use auth::{AuthPolicy, Caller};
 pub use state::{AppState, Limits};
 
 /// Every route as (method, OpenAPI path); `openapi.yaml` must list exactly
@@ -69,6 +70,10 @@ pub fn router(state: AppState) -> Router {
     // gets the short request deadline.
     let uploads = Router::new()
         .route("/v1/gyros/{serial}/runs", post(uploads::upload))
+        .route_layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            callback_guard::check_callback_url,
+        ))
         .layer(DefaultBodyLimit::disable())
         .layer(RequestBodyTimeoutLayer::new(limits.body_idle_timeout))
         .layer(TimeoutLayer::with_status_code(

@@ -50,18 +50,36 @@ pub fn run(r: &RunRecord) -> Value {
     })
 }
 
-/// The `callback` of a job: its URL, delivery state and every attempt.
-pub fn callback(c: Option<&CallbackRecord>) -> Value {
+/// The `callback` of a job: where it goes, its delivery state and every
+/// attempt's time and class. `full` (the operator) adds the whole URL and
+/// each attempt's HTTP status, error text and duration; other keys see
+/// only the origin, so the server cannot be used to probe a network, nor
+/// a receiver's token in a path or query be read.
+pub fn callback(c: Option<&CallbackRecord>, full: bool) -> Value {
     let Some(c) = c else { return Value::Null };
-    json!({
-        "url": c.url,
+    let attempts: Vec<Value> = c
+        .attempts
+        .iter()
+        .map(|a| {
+            let mut row = json!({"at": rfc3339(a.at_us), "class": a.class});
+            if full {
+                row["status"] = json!(a.http_status);
+                row["error"] = json!(a.error);
+                row["duration_ms"] = json!(a.duration_ms);
+            }
+            row
+        })
+        .collect();
+    let mut body = json!({
+        "origin": crate::webhook::origin_of(&c.url),
         "state": c.state,
         "delivery_id": c.delivery_id,
-        "attempts": c.attempts.iter().map(|a| json!({
-            "at": rfc3339(a.at_us),
-            "status": a.http_status,
-            "error": a.error,
-            "duration_ms": a.duration_ms,
-        })).collect::<Vec<_>>(),
-    })
+        "attempt_count": attempts.len(),
+        "detail": if full { "full" } else { "summary" },
+        "attempts": attempts,
+    });
+    if full {
+        body["url"] = json!(c.url);
+    }
+    body
 }
