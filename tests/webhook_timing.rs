@@ -231,13 +231,15 @@ async fn a_dead_receiver_delays_nobody_else_and_backoff_is_as_documented() {
             n + 1
         );
     }
-    // As the receiver saw them: the 1 s timeout plus the backoff.
+    // As the receiver saw them: the 1 s timeout plus the backoff. The
+    // strict bound is the one above, on the server's own times; here each
+    // connection also carries its own start-up delay, so allow for it.
     let accepts = lone_accepts.lock().unwrap().clone();
     assert!(accepts.len() >= 4, "{accepts:?}");
     for (n, backoff_s) in [1.0f64, 2.0, 4.0].into_iter().enumerate() {
         let gap = (accepts[n + 1] - accepts[n]).as_secs_f64();
         assert!(
-            gap >= 1.0 + backoff_s - 0.05 && gap <= 1.0 + backoff_s + 1.5,
+            gap >= 1.0 + backoff_s - 0.25 && gap <= 1.0 + backoff_s + 1.5,
             "between connections {} and {}: {gap:.3} s",
             n + 1,
             n + 2
