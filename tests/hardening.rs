@@ -102,26 +102,8 @@ async fn formula_axis_names_come_back_as_text_in_every_csv() {
     let done = common::wait_job(&app, job, Duration::from_secs(120)).await;
     assert_eq!(done["status"], "succeeded", "{done}");
 
-    let analysis = app
-        .client
-        .get(app.url("/v1/runs/1/analysis"))
-        .header("accept", "text/csv")
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    let fleet = app
-        .client
-        .get(app.url("/v1/fleet?coef=N"))
-        .header("accept", "text/csv")
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let analysis = get_csv(&app, "/v1/runs/1/analysis").await;
+    let fleet = get_csv(&app, "/v1/fleet?coef=N").await;
     for (what, text) in [("analysis", &analysis), ("fleet", &fleet)] {
         let mut rows = 0;
         for line in text.lines().skip(1) {
@@ -145,6 +127,18 @@ async fn formula_axis_names_come_back_as_text_in_every_csv() {
     // JSON keeps the names as given: it is not read by spreadsheets.
     let axes = get(&app, "/v1/runs/1/analysis").await["axes"].clone();
     assert_eq!(axes[0]["name"], "=HYPERLINK(\"http://evil.example\")");
+}
+
+async fn get_csv(app: &TestApp, path: &str) -> String {
+    let resp = app
+        .client
+        .get(app.url(path))
+        .header("accept", "text/csv")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 200, "{path}");
+    resp.text().await.unwrap()
 }
 
 /// RFC 4180 fields of one line (quoted fields may hold commas and quotes).

@@ -6,10 +6,14 @@
 #
 #   scripts/bench/largest_job.sh            # 20 s frames (heavy frames)
 #   FRAME_S=0.064 scripts/bench/largest_job.sh   # 64-sample frames
+#   GYROCAST_BIN=path/to/gyrocast ...        # skip the build
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cargo build --release --quiet
-bin="$PWD/target/release/gyrocast"
+if [[ -z "${GYROCAST_BIN:-}" ]]; then
+    cargo build --release --quiet
+    GYROCAST_BIN=target/release/gyrocast
+fi
+bin="$(realpath "$GYROCAST_BIN")"
 work="$(mktemp -d)"
 port="${PORT:-18190}"
 base="http://127.0.0.1:$port"

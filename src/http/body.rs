@@ -1,9 +1,24 @@
-//! Reading what a client sends after the server has decided to refuse it:
-//! a bounded drain, so that a client still sending its body reads the
-//! answer instead of a broken connection.
+//! What every handler needs of a request body: its media type, and, after
+//! the server has decided to refuse it, a bounded drain, so that a client
+//! still sending its body reads the answer instead of a broken connection.
 
 use axum::body::Body;
+use axum::http::{HeaderMap, header};
 use http_body_util::BodyExt;
+
+/// The media type of a request, lower-cased, without parameters.
+pub fn media_type(headers: &HeaderMap) -> Option<String> {
+    headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .map(|v| {
+            v.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        })
+}
 
 /// Past an error (or the size limit), at most this many more body bytes
 /// are read and discarded before answering. Answering while the client is

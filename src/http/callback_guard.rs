@@ -13,14 +13,13 @@ use axum::extract::{Request, State};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
+use super::body::DRAIN_TIME;
 use super::problem::ApiError;
 use super::state::AppState;
 use crate::webhook::{self, Route, WebhookPolicy};
 
 /// How long an upload waits for the DNS answer about its callback host.
 const RESOLVE_TIMEOUT: Duration = Duration::from_secs(2);
-
-use super::body::DRAIN_TIME;
 
 pub async fn check_callback_url(
     State(state): State<AppState>,

@@ -220,16 +220,7 @@ fn cross_site(why: &str) -> Response {
 /// can send these media types without the browser asking the server first,
 /// but it can add neither header.
 fn not_a_bare_form(headers: &HeaderMap) -> Result<(), Response> {
-    let media = headers
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .map(|v| {
-            v.split(';')
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_ascii_lowercase()
-        });
+    let media = super::body::media_type(headers);
     let form_like = matches!(
         media.as_deref(),
         Some("application/x-www-form-urlencoded" | "multipart/form-data" | "text/plain")

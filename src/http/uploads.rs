@@ -14,7 +14,7 @@ use serde_json::json;
 use sha2::{Digest, Sha256};
 use tokio::sync::mpsc;
 
-use super::body::{DRAIN_BYTES, drain};
+use super::body::{DRAIN_BYTES, drain, media_type};
 use super::params::{Query, check_serial};
 use super::problem::ApiError;
 use super::state::AppState;
@@ -137,20 +137,6 @@ impl UploadSpec {
         })
         .unwrap_or_default()
     }
-}
-
-/// The media type of a request, lower-cased, without parameters.
-fn media_type(headers: &HeaderMap) -> Option<String> {
-    headers
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .map(|v| {
-            v.split(';')
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_ascii_lowercase()
-        })
 }
 
 /// The answer to a body that failed while being read: 408 when the client
