@@ -31,10 +31,10 @@ duration=$(python3 -c "print(($len + 99999) / $rate)")
 GYROCAST_LOG=warn "$bin" serve --addr "127.0.0.1:$port" --db "sqlite://$work/j.db" 2>"$work/log" &
 pid=$!
 for _ in $(seq 1 100); do curl -fsS "$base/readyz" >/dev/null 2>&1 && break; sleep 0.1; done
-wait_batch_or_job() { # path
+wait_batch_or_job() { # path: until its status is final
     while :; do
-        body="$(curl -fsS "$base$1")"
-        [[ "$body" == *'"queued"'* || "$body" == *'"running"'* ]] || break
+        st="$(curl -fsS "$base$1" | python3 -c 'import json,sys; print(json.load(sys.stdin)["status"])')"
+        [[ "$st" == queued || "$st" == running ]] || break
         sleep 0.5
     done
 }
