@@ -372,6 +372,7 @@ paths:
           schema:
             type: string
             format: date-time
+            pattern: '^(19[7-9][0-9]|20[0-9]{2}|21[0-9]{2}|2200)-'
         - name: label
           in: query
           description: Free text kept with the run (1 to 200 characters of valid UTF-8; no control, bidirectional-control or invisible format characters).
@@ -520,16 +521,18 @@ paths:
         - $ref: '#/components/parameters/Coef'
         - name: from
           in: query
-          description: Only frames centred at or after this RFC 3339 time.
+          description: Only frames centred at or after this RFC 3339 time (1970 to 2200).
           schema:
             type: string
             format: date-time
+            pattern: '^(19[7-9][0-9]|20[0-9]{2}|21[0-9]{2}|2200)-'
         - name: to
           in: query
-          description: Only frames centred at or before this RFC 3339 time.
+          description: Only frames centred at or before this RFC 3339 time (1970 to 2200).
           schema:
             type: string
             format: date-time
+            pattern: '^(19[7-9][0-9]|20[0-9]{2}|21[0-9]{2}|2200)-'
       responses:
         '401':
           $ref: '#/components/responses/Unauthorized'

@@ -114,6 +114,15 @@ CONFIG="$WORK/schemathesis.toml"
     if [[ "${ST_ACCEPT_422:-1}" == 1 ]]; then
         echo '[checks.positive_data_acceptance]'
         echo 'expected-statuses = ["2xx", "3xx", "401", "403", "404", "409", "422", "429", "5xx"]'
+        # Refusals no schema can state, each a 400 naming its parameter:
+        # reanalysis steps shorter than a sample of the stored runs, or
+        # over the frame cap for them; callback targets the operator's
+        # webhook policy refuses (0.0.0.0, private networks ...).
+        for op in reanalyzeGyro uploadRun; do
+            echo '[[operations]]'
+            echo "include-operation-id = \"$op\""
+            echo 'checks.positive_data_acceptance.expected-statuses = ["2xx", "3xx", "400", "401", "403", "404", "409", "422", "429", "5xx"]'
+        done
     fi
     if [[ "${ST_DEEP:-1}" == 1 ]]; then
         cat <<'EOF'

@@ -93,11 +93,6 @@ pub fn frames(
             message: format!("must be a positive number of seconds, got {step_s}"),
         });
     }
-    // A relative slack for decimal steps: 0.002 s at 500 Hz is one sample
-    // even when the product rounds just below 1.
-    if step_s * fs < 1.0 - 1e-9 {
-        return Err(StepBelowSample { step_s, fs }.into());
-    }
     let len = (frame_s * fs).round();
     if len < MIN_FRAME_SAMPLES as f64 {
         return Err(AnalysisError::BadParameter {
@@ -113,6 +108,11 @@ pub fn frames(
             duration_s: n_samples as f64 / fs,
             frame_s,
         });
+    }
+    // A relative slack for decimal steps: 0.002 s at 500 Hz is one sample
+    // even when the product rounds just below 1.
+    if step_s * fs < 1.0 - 1e-9 {
+        return Err(StepBelowSample { step_s, fs }.into());
     }
     let len = len as usize;
     let step = ((step_s * fs).round() as usize).max(1);
