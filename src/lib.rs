@@ -41,6 +41,7 @@ pub mod export;
 pub mod fit;
 pub mod grey;
 pub mod http;
+pub mod job;
 pub mod metrics;
 pub mod recording;
 pub mod safe_text;

@@ -20,7 +20,7 @@ pub use curve::{AllanCurve, adev_curve, oadev_curve};
 pub use deviation::{Series, adev, mdev, oadev, phase_from_rate};
 pub use edf::greenhall_edf;
 pub use noise_id::{NoiseEstimate, NoiseIdMethod, identify_noise, identify_noise_detailed};
-pub use taus::{TauSpec, averaging_factors};
+pub use taus::{TauSpec, TauText, averaging_factors};
 
 /// Errors of the Allan-deviation module; each names the offending parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

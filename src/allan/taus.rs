@@ -137,6 +137,50 @@ fn seconds_to_m(tau_s: f64, tau0_s: f64, m_max: usize) -> Result<usize, AllanErr
     Ok(m as usize)
 }
 
+/// A tau grid as a client wrote it, parsed once: the text is kept so that
+/// what is stored and shown is what was asked for.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct TauText {
+    text: String,
+    spec: TauSpec,
+}
+
+impl TauText {
+    pub fn as_str(&self) -> &str {
+        &self.text
+    }
+
+    pub fn spec(&self) -> &TauSpec {
+        &self.spec
+    }
+}
+
+impl FromStr for TauText {
+    type Err = AllanError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(TauText {
+            spec: s.parse()?,
+            text: s.to_string(),
+        })
+    }
+}
+
+impl TryFrom<String> for TauText {
+    type Error = AllanError;
+
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<TauText> for String {
+    fn from(t: TauText) -> String {
+        t.text
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

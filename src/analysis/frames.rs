@@ -64,6 +64,36 @@ pub struct StepBelowSample {
     pub fs: f64,
 }
 
+/// A checked layout of frames: how many, how long and how far apart, in
+/// samples. Checking a request needs only this; the frames themselves are
+/// laid once, by the analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameLayout {
+    /// Frames per axis.
+    pub count: usize,
+    /// Samples per frame.
+    pub len: usize,
+    /// Samples from one frame's start to the next.
+    pub step: usize,
+    pub fs: f64,
+}
+
+impl FrameLayout {
+    /// The frames, in order.
+    pub fn frames(&self) -> impl Iterator<Item = Frame> + '_ {
+        (0..self.count).map(|index| {
+            let start = index * self.step;
+            Frame {
+                index,
+                start,
+                len: self.len,
+                start_s: start as f64 / self.fs,
+                end_s: (start + self.len) as f64 / self.fs,
+            }
+        })
+    }
+}
+
 /// Lays whole frames over `n_samples` samples at `fs` Hz, for a recording
 /// of `axes` axes. A partial frame at the end is dropped. Frames start at
 /// whole samples, so a step shorter than one sample is refused, and so is
@@ -75,6 +105,19 @@ pub fn frames(
     frame_s: f64,
     step_s: Option<f64>,
 ) -> Result<Vec<Frame>, AnalysisError> {
+    Ok(layout(n_samples, fs, axes, frame_s, step_s)?
+        .frames()
+        .collect())
+}
+
+/// Checks the frames [`frames`] would lay, without laying them.
+pub fn layout(
+    n_samples: usize,
+    fs: f64,
+    axes: usize,
+    frame_s: f64,
+    step_s: Option<f64>,
+) -> Result<FrameLayout, AnalysisError> {
     if !(frame_s.is_finite() && frame_s > 0.0) {
         return Err(AnalysisError::BadParameter {
             name: "frame_s",
@@ -128,18 +171,12 @@ pub fn frames(
         }
         .into());
     }
-    Ok((0..count)
-        .map(|index| {
-            let start = index * step;
-            Frame {
-                index,
-                start,
-                len,
-                start_s: start as f64 / fs,
-                end_s: (start + len) as f64 / fs,
-            }
-        })
-        .collect())
+    Ok(FrameLayout {
+        count,
+        len,
+        step,
+        fs,
+    })
 }
 
 #[cfg(test)]

@@ -18,9 +18,13 @@ use crate::fit::{self, FitError, FitInput, FitParams, FitReport};
 use crate::recording::{Recording, Signal};
 
 pub use frames::{
-    Frame, MAX_FRAMES, MAX_JOB_FRAMES, MIN_FRAME_SAMPLES, StepBelowSample, TooManyFrames, frames,
+    Frame, FrameLayout, MAX_FRAMES, MAX_JOB_FRAMES, MIN_FRAME_SAMPLES, StepBelowSample,
+    TooManyFrames, frames, layout,
 };
-pub use report::{AnalysisReport, AxisReport, FrameReport, InputSummary, UNITS};
+pub use report::{
+    AnalysisReport, AxisReport, FrameReport, InputSummary, StoredAxis, StoredCoefficients,
+    StoredCurve, StoredFrame, StoredReport, UNITS,
+};
 
 /// Parameters of one analysis.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,10 +42,13 @@ pub struct AnalysisParams {
     pub require_frames: bool,
 }
 
+/// The paper's frame length, s: the default of every upload and analysis.
+pub const DEFAULT_FRAME_S: f64 = 20.0;
+
 impl Default for AnalysisParams {
     fn default() -> Self {
         Self {
-            frame_s: 20.0,
+            frame_s: DEFAULT_FRAME_S,
             step_s: None,
             taus: TauSpec::default(),
             fit: FitParams::default(),

@@ -1,11 +1,13 @@
 //! The JSON shape of an analysis, as `gyrocast analyze` prints it and
-//! `GET /v1/runs/{id}/analysis` serves it.
+//! `GET /v1/runs/{id}/analysis` serves it ([`AnalysisReport`]), and the one
+//! view that reads it back ([`StoredReport`]) for the charts, the CSV
+//! exports and the webhook payloads.
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::AnalysisParams;
 use crate::allan::AllanCurve;
-use crate::fit::{Coefficients, FitReport};
+use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
 /// The unit of every number in a report, printed alongside it.
@@ -95,5 +97,187 @@ impl AnalysisReport {
             timing: rec.timing.clone(),
             warnings,
         }
+    }
+}
+
+/// A stored analysis read back: what the charts, exports and webhooks use
+/// of an [`AnalysisReport`]'s JSON. Fields the readers do not need are
+/// skipped. serde_json writes a non-finite number as `null`; it reads back
+/// as NaN (or `None` for a coefficient), which every reader skips.
+#[derive(Debug, Clone, Deserialize)]
+pub struct StoredReport {
+    #[serde(default)]
+    pub n_samples: Option<u64>,
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    #[serde(default)]
+    pub frame_s: Option<f64>,
+    #[serde(default)]
+    pub axes: Vec<StoredAxis>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct StoredAxis {
+    pub name: String,
+    #[serde(default)]
+    pub allan: StoredCurve,
+    /// Whole-run coefficients; absent in documents without a fit.
+    #[serde(default)]
+    pub coefficients: Option<StoredCoefficients>,
+    #[serde(default)]
+    pub frames: Vec<StoredFrame>,
+}
+
+/// The whole-run Allan deviation curve, deg/h against s.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct StoredCurve {
+    #[serde(deserialize_with = "numbers")]
+    pub tau_s: Vec<f64>,
+    #[serde(deserialize_with = "numbers")]
+    pub adev: Vec<f64>,
+    #[serde(deserialize_with = "numbers")]
+    pub adev_lo: Vec<f64>,
+    #[serde(deserialize_with = "numbers")]
+    pub adev_hi: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct StoredFrame {
+    #[serde(default)]
+    pub index: i64,
+    #[serde(default = "nan", deserialize_with = "number")]
+    pub start_s: f64,
+    #[serde(default = "nan", deserialize_with = "number")]
+    pub end_s: f64,
+    #[serde(default = "nan", deserialize_with = "number")]
+    pub centre_s: f64,
+    #[serde(default)]
+    pub coefficients: StoredCoefficients,
+}
+
+/// Coefficients as stored, in practical units; `None` where the stored
+/// value is `null` (not finite) or absent.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct StoredCoefficients {
+    #[serde(rename = "Q")]
+    pub q: Option<f64>,
+    #[serde(rename = "N")]
+    pub n: Option<f64>,
+    #[serde(rename = "B")]
+    pub b: Option<f64>,
+    #[serde(rename = "K")]
+    pub k: Option<f64>,
+    #[serde(rename = "R")]
+    pub r: Option<f64>,
+}
+
+impl StoredCoefficients {
+    pub fn get(&self, term: Term) -> Option<f64> {
+        match term {
+            Term::Q => self.q,
+            Term::N => self.n,
+            Term::B => self.b,
+            Term::K => self.k,
+            Term::R => self.r,
+        }
+    }
+
+    /// As [`Coefficients`], NaN where a value is missing.
+    pub fn to_coefficients(&self) -> Coefficients {
+        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        Coefficients {
+            q: v(self.q),
+            n: v(self.n),
+            b: v(self.b),
+            k: v(self.k),
+            r: v(self.r),
+        }
+    }
+}
+
+impl StoredReport {
+    /// Reads an analysis document.
+    pub fn from_json(text: &str) -> Result<Self, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn numbers<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{AnalysisParams, analyze};
+    use crate::recording::{InputKind, Recording, Signal, Unit};
+
+    #[test]
+    fn a_report_reads_back_through_its_stored_view() {
+        let rate: Vec<f64> = (0..4000)
+            .map(|i| 0.1 * ((i * 7919) % 101) as f64 - 5.0)
+            .collect();
+        let rec = Recording {
+            sample_rate_hz: 100.0,
+            kind: InputKind::Rate,
+            unit: Unit::DegPerH,
+            signal: Signal::RateDph,
+            axes: vec![crate::recording::Axis {
+                name: "x".into(),
+                values: rate,
+            }],
+            timing: None,
+        };
+        let params = AnalysisParams {
+            frame_s: 10.0,
+            ..AnalysisParams::default()
+        };
+        let report = analyze(&rec, &params, &|_| {}).unwrap();
+        let json = serde_json::to_string(&report).unwrap();
+        let back = StoredReport::from_json(&json).unwrap();
+        assert_eq!(back.n_samples, Some(4000));
+        assert_eq!(back.frame_s, Some(10.0));
+        let (a, b) = (&report.axes[0], &back.axes[0]);
+        assert_eq!(b.name, "x");
+        assert_eq!(b.allan.tau_s, a.allan.tau_s);
+        assert_eq!(b.allan.adev, a.allan.adev);
+        assert_eq!(b.frames.len(), a.frames.len());
+        for (f, g) in a.frames.iter().zip(&b.frames) {
+            assert_eq!(g.index, f.index as i64);
+            assert_eq!(g.centre_s, f.centre_s);
+            for t in Term::ALL {
+                let v = f.coefficients.get(t);
+                assert_eq!(g.coefficients.get(t), v.is_finite().then_some(v));
+            }
+        }
+    }
+
+    #[test]
+    fn nulls_read_back_as_missing() {
+        let json = r#"{"axes":[{"name":"y","allan":{"tau_s":[1.0,null]},
+            "coefficients":{"N":0.5,"B":null},
+            "frames":[{"index":0,"start_s":0.0,"end_s":20.0,"centre_s":null}]}]}"#;
+        let r = StoredReport::from_json(json).unwrap();
+        let a = &r.axes[0];
+        assert!(a.allan.tau_s[1].is_nan());
+        assert!(a.allan.adev.is_empty());
+        let c = a.coefficients.unwrap();
+        assert_eq!((c.n, c.b, c.q), (Some(0.5), None, None));
+        assert!(c.to_coefficients().b.is_nan());
+        assert!(a.frames[0].centre_s.is_nan());
+        assert_eq!(a.frames[0].coefficients, StoredCoefficients::default());
     }
 }

@@ -48,7 +48,7 @@ pub mod theme;
 pub use allan::AllanChart;
 pub use forecast::{AccuracyNote, ForecastChart};
 pub use series::{SeriesChart, SeriesLine};
-pub use stored::{StoredChartError, allan_from_analysis_json, frames_from_analysis_json};
+pub use stored::{StoredChartError, allan_of_report, frames_of_report};
 
 use serde::{Deserialize, Serialize};
 

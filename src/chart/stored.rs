@@ -1,21 +1,16 @@
-//! Chart inputs read from the stored analysis JSON: the document that
-//! `gyrocast analyze` prints and `GET /v1/runs/{id}/analysis` serves
-//! ([`crate::analysis::AnalysisReport`]). Only the fields the charts need
-//! are read; a JSON `null` where a number belongs (how serde_json writes a
-//! non-finite float) becomes NaN, which the charts skip.
-
-use serde::Deserialize;
+//! Chart inputs taken from a stored analysis ([`StoredReport`], the view
+//! of the document that `gyrocast analyze` prints and `GET
+//! /v1/runs/{id}/analysis` serves). Missing values are NaN, which the
+//! charts skip.
 
 use super::allan::AllanChart;
 use super::series::{SeriesChart, SeriesLine};
-use crate::fit::{Coefficients, Term};
+use crate::analysis::{StoredAxis, StoredReport};
+use crate::fit::Term;
 
 /// Why chart inputs could not be read from an analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StoredChartError {
-    /// The text is not an analysis document.
-    #[error("analysis JSON: {0}")]
-    Json(String),
     /// The analysis has no axis of that name.
     #[error("no axis {axis:?} in the analysis (axes: {available})")]
     UnknownAxis { axis: String, available: String },
@@ -24,74 +19,11 @@ pub enum StoredChartError {
     NoAxes,
 }
 
-#[derive(Deserialize)]
-struct Report {
-    axes: Vec<Axis>,
-}
-
-#[derive(Deserialize)]
-struct Axis {
-    name: String,
-    allan: Curve,
-    coefficients: Option<Coefs>,
-    #[serde(default)]
-    frames: Vec<Frame>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(default)]
-struct Curve {
-    tau_s: Vec<Option<f64>>,
-    adev: Vec<Option<f64>>,
-    adev_lo: Vec<Option<f64>>,
-    adev_hi: Vec<Option<f64>>,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(default)]
-struct Coefs {
-    #[serde(rename = "Q")]
-    q: Option<f64>,
-    #[serde(rename = "N")]
-    n: Option<f64>,
-    #[serde(rename = "B")]
-    b: Option<f64>,
-    #[serde(rename = "K")]
-    k: Option<f64>,
-    #[serde(rename = "R")]
-    r: Option<f64>,
-}
-
-impl Coefs {
-    fn to_coefficients(&self) -> Coefficients {
-        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        Coefficients {
-            q: v(self.q),
-            n: v(self.n),
-            b: v(self.b),
-            k: v(self.k),
-            r: v(self.r),
-        }
-    }
-}
-
-#[derive(Deserialize)]
-struct Frame {
-    centre_s: Option<f64>,
-    #[serde(default)]
-    coefficients: Coefs,
-}
-
-fn numbers(v: &[Option<f64>]) -> Vec<f64> {
-    v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()
-}
-
-fn read(json: &str) -> Result<Report, StoredChartError> {
-    serde_json::from_str(json).map_err(|e| StoredChartError::Json(e.to_string()))
-}
-
 /// The axes named `axis`, or all of them.
-fn select<'a>(report: &'a Report, axis: Option<&str>) -> Result<Vec<&'a Axis>, StoredChartError> {
+fn select<'a>(
+    report: &'a StoredReport,
+    axis: Option<&str>,
+) -> Result<Vec<&'a StoredAxis>, StoredChartError> {
     if report.axes.is_empty() {
         return Err(StoredChartError::NoAxes);
     }
@@ -115,45 +47,40 @@ fn select<'a>(report: &'a Report, axis: Option<&str>) -> Result<Vec<&'a Axis>, S
 }
 
 /// The whole-run Allan chart of `axis` (the first axis if `None`) of an
-/// analysis document.
-pub fn allan_from_analysis_json(
-    json: &str,
+/// analysis.
+pub fn allan_of_report(
+    report: &StoredReport,
     axis: Option<&str>,
     title: &str,
 ) -> Result<AllanChart, StoredChartError> {
-    let report = read(json)?;
-    let a = select(&report, axis)?[0];
+    let a = select(report, axis)?[0];
     Ok(AllanChart {
         title: title.to_string(),
-        tau_s: numbers(&a.allan.tau_s),
-        adev: numbers(&a.allan.adev),
-        adev_lo: numbers(&a.allan.adev_lo),
-        adev_hi: numbers(&a.allan.adev_hi),
-        coefficients: a.coefficients.as_ref().map(Coefs::to_coefficients),
+        tau_s: a.allan.tau_s.clone(),
+        adev: a.allan.adev.clone(),
+        adev_lo: a.allan.adev_lo.clone(),
+        adev_hi: a.allan.adev_hi.clone(),
+        coefficients: a.coefficients.as_ref().map(|c| c.to_coefficients()),
         ..AllanChart::default()
     })
 }
 
-/// The per-frame chart of coefficient `term` of an analysis document: one
-/// line for `axis`, or one per axis if `None`.
-pub fn frames_from_analysis_json(
-    json: &str,
+/// The per-frame chart of coefficient `term` of an analysis: one line for
+/// `axis`, or one per axis if `None`.
+pub fn frames_of_report(
+    report: &StoredReport,
     term: Term,
     axis: Option<&str>,
     title: &str,
 ) -> Result<SeriesChart, StoredChartError> {
-    let report = read(json)?;
     let mut chart = SeriesChart::for_term(title, term);
-    for a in select(&report, axis)? {
+    for a in select(report, axis)? {
         chart.lines.push(SeriesLine {
             name: a.name.clone(),
-            x: a.frames
-                .iter()
-                .map(|f| f.centre_s.unwrap_or(f64::NAN))
-                .collect(),
+            x: a.frames.iter().map(|f| f.centre_s).collect(),
             y: a.frames
                 .iter()
-                .map(|f| f.coefficients.to_coefficients().get(term))
+                .map(|f| f.coefficients.get(term).unwrap_or(f64::NAN))
                 .collect(),
         });
     }
@@ -167,7 +94,12 @@ mod tests {
     use crate::analysis::FrameReport;
     use crate::chart::Size;
     use crate::chart::test_support::*;
+    use crate::fit::Coefficients;
     use serde_json::json;
+
+    fn analysis() -> StoredReport {
+        StoredReport::from_json(&analysis_json()).unwrap()
+    }
 
     fn analysis_json() -> String {
         let curve = AllanCurve {
@@ -215,7 +147,7 @@ mod tests {
     fn reads_the_allan_chart_of_an_axis() {
         let json = analysis_json();
         assert!(json.contains("null"), "infinite bound stored as null");
-        let c = allan_from_analysis_json(&json, Some("y"), "SN-1 run 3 y").unwrap();
+        let c = allan_of_report(&analysis(), Some("y"), "SN-1 run 3 y").unwrap();
         assert_eq!(c.tau_s.len(), 5);
         assert!(c.adev_hi[4].is_nan());
         assert_eq!(c.coefficients.unwrap().n, 0.005);
@@ -223,19 +155,19 @@ mod tests {
         let doc = parse(&svg);
         assert_eq!(by_class(&doc, "gc-point").count(), 5);
         assert!(all_text(&doc).iter().any(|t| t == "N = 0.00500 deg/√h"));
-        let first = allan_from_analysis_json(&json, None, "").unwrap();
+        let first = allan_of_report(&analysis(), None, "").unwrap();
         assert_eq!(first.adev, c.adev);
     }
 
     #[test]
     fn reads_the_frames_of_one_or_all_axes() {
-        let json = analysis_json();
-        let c = frames_from_analysis_json(&json, Term::N, None, "").unwrap();
+        let report = analysis();
+        let c = frames_of_report(&report, Term::N, None, "").unwrap();
         assert_eq!(c.lines.len(), 2);
         assert_eq!(c.lines[0].x, [10.0, 30.0, 50.0, 70.0, 90.0]);
         assert!(c.lines[0].y[2].is_nan());
         assert_eq!(c.y_unit, "deg/sqrt(h)");
-        let one = frames_from_analysis_json(&json, Term::B, Some("x"), "").unwrap();
+        let one = frames_of_report(&report, Term::B, Some("x"), "").unwrap();
         assert_eq!(one.lines.len(), 1);
         assert_eq!(one.lines[0].y, [0.1; 5]);
         let doc_text = one.render(Size::DEFAULT);
@@ -244,8 +176,7 @@ mod tests {
 
     #[test]
     fn errors_name_the_problem() {
-        let json = analysis_json();
-        let e = allan_from_analysis_json(&json, Some("z"), "").unwrap_err();
+        let e = allan_of_report(&analysis(), Some("z"), "").unwrap_err();
         assert_eq!(
             e,
             StoredChartError::UnknownAxis {
@@ -254,12 +185,9 @@ mod tests {
             }
         );
         assert!(e.to_string().contains("x, y"));
-        assert!(matches!(
-            frames_from_analysis_json("{", Term::N, None, ""),
-            Err(StoredChartError::Json(_))
-        ));
+        let empty = StoredReport::from_json(r#"{"axes": []}"#).unwrap();
         assert_eq!(
-            allan_from_analysis_json(r#"{"axes": []}"#, None, "").unwrap_err(),
+            allan_of_report(&empty, None, "").unwrap_err(),
             StoredChartError::NoAxes
         );
     }

@@ -93,7 +93,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         source,
     })?;
     let params = AnalysisParams {
-        frame_s: args.frame_s.unwrap_or(20.0),
+        frame_s: args.frame_s.unwrap_or(analysis::DEFAULT_FRAME_S),
         step_s: args.step_s,
         taus: args.taus.clone().unwrap_or_default(),
         require_frames: args.frame_s.is_some(),

@@ -11,8 +11,7 @@
 //! leading `'`, which spreadsheets show as text instead of running it.
 //! Numbers never pass through that rule, so `-0.5` stays a number.
 
-use serde::Deserialize;
-
+use crate::analysis::StoredReport;
 use crate::fit::Term;
 
 /// The media type of every export.
@@ -202,52 +201,9 @@ pub fn fleet_csv(term: Term, rows: &[FleetLine]) -> String {
     w.finish()
 }
 
-/// The parts of a stored analysis report that the per-frame export needs.
-#[derive(Debug, Clone, Deserialize)]
-pub struct AnalysisFrames {
-    pub axes: Vec<AxisFrames>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-pub struct AxisFrames {
-    pub name: String,
-    pub frames: Vec<FrameCoefficients>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-pub struct FrameCoefficients {
-    pub index: i64,
-    pub start_s: f64,
-    pub end_s: f64,
-    pub centre_s: f64,
-    pub coefficients: CoefficientValues,
-}
-
-/// Coefficients as stored; `null` (a non-finite fit) is `None`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-pub struct CoefficientValues {
-    #[serde(rename = "Q")]
-    pub q: Option<f64>,
-    #[serde(rename = "N")]
-    pub n: Option<f64>,
-    #[serde(rename = "B")]
-    pub b: Option<f64>,
-    #[serde(rename = "K")]
-    pub k: Option<f64>,
-    #[serde(rename = "R")]
-    pub r: Option<f64>,
-}
-
-impl AnalysisFrames {
-    /// Reads the frames out of an analysis report's JSON.
-    pub fn from_json(text: &str) -> Result<Self, serde_json::Error> {
-        serde_json::from_str(text)
-    }
-}
-
 /// One row per frame and axis: `axis,frame,start_s,end_s,t,Q_arcsec,...`.
 /// `t` is the frame's centre time, formatted by `time_of(centre_s)`.
-pub fn analysis_csv(report: &AnalysisFrames, time_of: impl Fn(f64) -> String) -> String {
+pub fn analysis_csv(report: &StoredReport, time_of: impl Fn(f64) -> String) -> String {
     let mut w = CsvWriter::new();
     let mut header = vec![
         "axis".to_string(),
@@ -387,7 +343,7 @@ mod tests {
             {"index":0,"start_s":0,"end_s":20,"centre_s":10,"coefficients":{"Q":1,"N":0.5,"B":null,"K":2,"R":0}},
             {"index":1,"start_s":20,"end_s":40,"centre_s":30,"coefficients":{"Q":1,"N":0.5,"B":3,"K":2,"R":0}}]},
             {"name":"y","frames":[]}]}"#;
-        let frames = AnalysisFrames::from_json(json).unwrap();
+        let frames = StoredReport::from_json(json).unwrap();
         let csv = analysis_csv(&frames, |c| format!("t{c}"));
         let lines: Vec<&str> = csv.split("\r\n").collect();
         assert_eq!(

@@ -12,9 +12,9 @@ use super::gyros::{Forecasted, run_forecast};
 use super::params::{Query, check_serial, parse_id};
 use super::problem::ApiError;
 use super::state::AppState;
+use crate::analysis::StoredReport;
 use crate::chart::{
-    self, ForecastChart, Size, StoredChartError, allan_from_analysis_json,
-    frames_from_analysis_json,
+    self, ForecastChart, Size, StoredChartError, allan_of_report, frames_of_report,
 };
 
 const SIZE_PARAMS: [&str; 2] = ["width", "height"];
@@ -30,21 +30,17 @@ fn chart_error(e: StoredChartError) -> ApiError {
         StoredChartError::UnknownAxis { .. } | StoredChartError::NoAxes => {
             ApiError::NotFound(e.to_string())
         }
-        StoredChartError::Json(detail) => {
-            tracing::error!(%detail, "stored analysis does not parse");
-            ApiError::Internal
-        }
     }
 }
 
-/// The analysis JSON of run `id`, or a 404 saying why there is none.
-async fn analysis_of(state: &AppState, id: i64) -> Result<(String, String), ApiError> {
+/// The analysis of run `id`, or a 404 saying why there is none.
+async fn analysis_of(state: &AppState, id: i64) -> Result<(String, StoredReport), ApiError> {
     let run = state
         .store
         .run(id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
-    let json = state.store.analysis_json(id).await?.ok_or_else(|| {
+    let json = state.store.analysis(id).await?.ok_or_else(|| {
         ApiError::NotFound(format!(
             "run {id} has no analysis yet: its job has not succeeded"
         ))
@@ -64,7 +60,7 @@ async fn run_chart<F>(
     render: F,
 ) -> Result<Response, ApiError>
 where
-    F: FnOnce(&str, &Query, Size, &str) -> Result<String, ApiError> + Send + 'static,
+    F: FnOnce(&StoredReport, &Query, Size, &str) -> Result<String, ApiError> + Send + 'static,
 {
     let key = format!("{kind}/{id}?{}", raw.as_deref().unwrap_or(""));
     let generation = state.store.generation();
@@ -104,7 +100,7 @@ pub async fn allan(
         |json, q, size, title| {
             let axis = q.text("axis");
             let title = format!("{title} · axis {}", axis.unwrap_or("(first)"));
-            allan_from_analysis_json(json, axis, &title)
+            allan_of_report(json, axis, &title)
                 .map(|c| c.render(size))
                 .map_err(chart_error)
         },
@@ -126,7 +122,7 @@ pub async fn frames(
         |json, q, size, title| {
             let term = q.term()?;
             let title = format!("{title} · {} per frame", term.name());
-            frames_from_analysis_json(json, term, q.text("axis"), &title)
+            frames_of_report(json, term, q.text("axis"), &title)
                 .map(|c| c.render(size))
                 .map_err(chart_error)
         },

@@ -16,7 +16,8 @@ use super::views;
 use crate::export::csv;
 use crate::fit::Term;
 use crate::grey::{self, ForecastRequest};
-use crate::storage::{FramePoint, JobParams, Store};
+use crate::job::JobParams;
+use crate::storage::{FramePoint, Store};
 
 pub async fn list(
     State(state): State<AppState>,
@@ -346,11 +347,11 @@ pub async fn reanalyze(
     let q = Query::parse(raw.as_deref(), &["frame_s", "step_s", "taus"])?;
     let frame_s = q.positive("frame_s")?;
     let step_s = q.positive("step_s")?;
-    let taus = q.text("taus").map(str::to_string);
-    if let Some(t) = &taus {
-        t.parse::<crate::allan::TauSpec>()
-            .map_err(|e| ApiError::param("taus", e.to_string()))?;
-    }
+    let taus = q
+        .text("taus")
+        .map(str::parse::<crate::allan::TauText>)
+        .transpose()
+        .map_err(|e| ApiError::param("taus", e.to_string()))?;
     known_gyro(&state.store, serial).await?;
     let runs = state.store.runs_of(serial).await?;
     if runs.is_empty() {
@@ -359,7 +360,7 @@ pub async fn reanalyze(
     let mut jobs_params = Vec::with_capacity(runs.len());
     for r in &runs {
         let f = frame_s.unwrap_or(r.frame_s);
-        crate::analysis::frames(
+        crate::analysis::layout(
             r.n_samples as usize,
             r.sample_rate_hz,
             r.axes.len(),
@@ -378,12 +379,11 @@ pub async fn reanalyze(
             }
             other => ApiError::BadData(format!("parameter frame_s: run {}: {other}", r.id)),
         })?;
-        let params = serde_json::to_string(&JobParams {
+        let params = JobParams {
             frame_s: f,
             step_s,
             taus: taus.clone(),
-        })
-        .map_err(|_| ApiError::Internal)?;
+        };
         jobs_params.push((r.id, params));
     }
     let (batch, ids) = state

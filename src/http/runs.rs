@@ -43,13 +43,15 @@ pub async fn analysis(
         .run(id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
-    let json = state.store.analysis_json(id).await?.ok_or_else(|| {
+    let missing = || {
         ApiError::NotFound(format!(
             "run {id} has no analysis yet: its job has not succeeded"
         ))
-    })?;
+    };
     let resp = match rep {
+        // The document exactly as stored.
         Representation::Json => {
+            let json = state.store.analysis_json(id).await?.ok_or_else(missing)?;
             let mut resp = json.into_response();
             resp.headers_mut().insert(
                 header::CONTENT_TYPE,
@@ -58,10 +60,7 @@ pub async fn analysis(
             resp
         }
         Representation::Csv => {
-            let frames = csv::AnalysisFrames::from_json(&json).map_err(|e| {
-                tracing::error!(run = id, error = %e, "stored analysis does not parse");
-                ApiError::Internal
-            })?;
+            let frames = state.store.analysis(id).await?.ok_or_else(missing)?;
             let started_us = run.started_us;
             csv::analysis_csv(&frames, |centre_s| {
                 rfc3339(started_us + (centre_s * 1e6).round() as i64)

@@ -20,8 +20,9 @@ use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
 use crate::analysis;
+use crate::job::JobParams;
 use crate::recording::{Format, InputKind, Parser, Recording, RecordingOptions, Unit};
-use crate::storage::{JobParams, NewRun, UploadOutcome, encode_samples, now_us};
+use crate::storage::{NewRun, UploadOutcome, encode_samples, now_us};
 
 const PARAMS: &[&str] = &[
     "sample_rate_hz",
@@ -67,7 +68,7 @@ impl UploadSpec {
         if scale == 0.0 {
             return Err(ApiError::param("scale", "must not be zero"));
         }
-        let frame_s = q.positive("frame_s")?.unwrap_or(20.0);
+        let frame_s = q.positive("frame_s")?.unwrap_or(analysis::DEFAULT_FRAME_S);
         let started_us = q.time_us("started_at")?.unwrap_or_else(now_us);
         let label = q.text("label").map(str::to_string);
         if let Some(l) = &label
@@ -129,13 +130,8 @@ impl UploadSpec {
         )
     }
 
-    fn job_params(&self) -> String {
-        serde_json::to_string(&JobParams {
-            frame_s: self.frame_s,
-            step_s: None,
-            taus: None,
-        })
-        .unwrap_or_default()
+    fn job_params(&self) -> JobParams {
+        JobParams::frames_of(self.frame_s)
     }
 }
 
@@ -486,12 +482,11 @@ impl Parsed {
             sample_rate_hz: spec.sample_rate_hz,
             n_samples: self.rec.n_samples() as i64,
             axes: self.rec.axes.iter().map(|a| a.name.clone()).collect(),
-            input_kind: spec.kind.to_string(),
-            unit: spec.unit.to_string(),
-            format: format.to_string(),
+            input_kind: spec.kind,
+            unit: spec.unit,
+            format,
             scale: spec.scale,
-            frame_s: spec.frame_s,
-            signal: self.rec.signal.as_str().to_string(),
+            signal: self.rec.signal,
             samples: encode_samples(&self.rec.axes),
             body_bytes: self.body_bytes as i64,
             started_us: spec.started_us,
@@ -588,7 +583,7 @@ async fn parse_chunks(
                 min_samples: 0,
             },
         )?;
-        analysis::frames(
+        analysis::layout(
             rec.n_samples(),
             rec.sample_rate_hz,
             rec.axes.len(),

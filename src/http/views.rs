@@ -6,10 +6,6 @@ use super::params::rfc3339;
 use crate::storage::{CallbackRecord, JobRecord, RunRecord};
 
 pub fn job(j: &JobRecord) -> Value {
-    let error = j
-        .error_json
-        .as_deref()
-        .map(|e| serde_json::from_str::<Value>(e).unwrap_or_else(|_| json!({"detail": e})));
     json!({
         "id": j.id,
         "run_id": j.run_id,
@@ -19,8 +15,8 @@ pub fn job(j: &JobRecord) -> Value {
         "progress": j.progress,
         "attempts": j.attempts,
         "max_attempts": j.max_attempts,
-        "params": serde_json::from_str::<Value>(&j.params_json).unwrap_or(Value::Null),
-        "error": error,
+        "params": j.params,
+        "error": j.error,
         "created_at": rfc3339(j.created_us),
         "started_at": j.started_us.map(rfc3339),
         "finished_at": j.finished_us.map(rfc3339),

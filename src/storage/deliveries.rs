@@ -7,7 +7,10 @@
 
 use sqlx::{Row, Sqlite, Transaction};
 
+use super::records::error_of;
 use super::{Store, StoreError, now_us};
+use crate::analysis::StoredReport;
+use crate::job::JobStatus;
 use crate::webhook::{self, JobOutcome};
 
 /// A delivery waiting to be sent.
@@ -84,21 +87,30 @@ pub(super) async fn enqueue_delivery(
         return Ok(());
     };
     let status: String = row.try_get("status")?;
-    if !matches!(status.as_str(), "succeeded" | "failed" | "canceled") {
+    let status = JobStatus::parse(&status)
+        .ok_or_else(|| StoreError::Corrupt(format!("jobs.status {status:?}")))?;
+    if !status.is_final() {
         return Ok(());
     }
     let serial: String = row.try_get("serial")?;
-    let error_json: Option<String> = row.try_get("error_json")?;
-    let analysis_json: Option<String> = row.try_get("analysis_json")?;
+    let error = row
+        .try_get::<Option<String>, _>("error_json")?
+        .map(|e| error_of(&e))
+        .transpose()?;
+    // A stored analysis always reads back; if it did not, the delivery
+    // still goes out, without its summary.
+    let analysis = row
+        .try_get::<Option<String>, _>("analysis_json")?
+        .and_then(|a| StoredReport::from_json(&a).ok());
     let body = webhook::build_payload(&JobOutcome {
         job_id,
         run_id: row.try_get("run_id")?,
         serial: &serial,
-        status: &status,
+        status,
         attempts: row.try_get("attempts")?,
-        error_json: error_json.as_deref(),
+        error: error.as_ref(),
         finished_us: row.try_get("finished_us")?,
-        analysis_json: analysis_json.as_deref(),
+        analysis: analysis.as_ref(),
     });
     let now = now_us();
     let delivery_id = new_delivery_id(job_id, now);

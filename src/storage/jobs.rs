@@ -3,32 +3,23 @@
 //! and batches. Every path that makes a job final also creates its webhook
 //! delivery (when it has a callback URL) in the same transaction.
 
-use serde::{Deserialize, Serialize};
 use sqlx::{Sqlite, Transaction};
 
 use super::deliveries::enqueue_delivery;
 use super::frames::FrameRow;
-use super::records::{BatchRecord, JOB_COLUMNS, JobRecord, JobStatus};
+use super::records::{BatchRecord, JOB_COLUMNS, JobRecord};
 use super::runs::{QueueFull, queue_depth_in};
 use super::{Store, StoreError, now_us};
+use crate::job::JobStatus;
+use crate::job::{JobError, JobParams};
 use sqlx::AssertSqlSafe;
-
-/// Analysis parameters a job carries (the JSON in `jobs.params_json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct JobParams {
-    pub frame_s: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub step_s: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub taus: Option<String>,
-}
 
 /// A job taken from the queue by one worker.
 #[derive(Debug, Clone)]
 pub struct ClaimedJob {
     pub id: i64,
     pub run_id: i64,
-    pub params_json: String,
+    pub params: JobParams,
     pub attempts: i64,
     pub max_attempts: i64,
 }
@@ -47,7 +38,7 @@ pub(super) async fn insert_job(
     tx: &mut Transaction<'_, Sqlite>,
     run_id: i64,
     batch_id: Option<i64>,
-    params_json: &str,
+    params: &JobParams,
     max_attempts: i64,
     now: i64,
     callback_url: Option<&str>,
@@ -58,12 +49,22 @@ pub(super) async fn insert_job(
     )
     .bind(run_id)
     .bind(batch_id)
-    .bind(params_json)
+    .bind(params_text(params)?)
     .bind(max_attempts)
     .bind(now)
     .bind(callback_url)
     .fetch_one(&mut **tx)
     .await?)
+}
+
+/// The JSON of `jobs.params_json`.
+pub(super) fn params_text(params: &JobParams) -> Result<String, StoreError> {
+    serde_json::to_string(params).map_err(|e| StoreError::Corrupt(format!("job parameters: {e}")))
+}
+
+/// Reads `jobs.params_json` back.
+pub(super) fn params_of(text: &str) -> Result<JobParams, StoreError> {
+    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("jobs.params_json: {e}")))
 }
 
 impl Store {
@@ -108,13 +109,13 @@ impl Store {
         .await?)
     }
 
-    /// Enqueues one job per (run, params JSON) as a new batch, in one
+    /// Enqueues one job per (run, params) as a new batch, in one
     /// transaction; returns the batch id and the job ids, or the refusal
     /// when the jobs would take the queue past `max_queue` (counted in the
     /// same transaction as the inserts).
     pub async fn enqueue_batch(
         &self,
-        jobs: &[(i64, String)],
+        jobs: &[(i64, JobParams)],
         max_attempts: i64,
         max_queue: i64,
     ) -> Result<Result<(i64, Vec<i64>), QueueFull>, StoreError> {
@@ -199,15 +200,18 @@ impl Store {
         .bind(now_us())
         .fetch_optional(&self.pool)
         .await?;
-        Ok(row.map(
-            |(id, run_id, params_json, attempts, max_attempts)| ClaimedJob {
-                id,
-                run_id,
-                params_json,
-                attempts,
-                max_attempts,
+        row.map(
+            |(id, run_id, params_json, attempts, max_attempts)| -> Result<_, StoreError> {
+                Ok(ClaimedJob {
+                    id,
+                    run_id,
+                    params: params_of(&params_json)?,
+                    attempts,
+                    max_attempts,
+                })
             },
-        ))
+        )
+        .transpose()
     }
 
     /// Extends the lease and records progress. `false` means the job is no
@@ -233,13 +237,14 @@ impl Store {
     }
 
     /// Writes a job's result and marks it succeeded, in one transaction.
-    /// The run's frames are replaced, never duplicated. Returns `false`
-    /// (and writes nothing) if the job is no longer this owner's.
+    /// The run's frames are replaced, never duplicated, and the run's
+    /// `frame_s` becomes the one this analysis used (a reanalysis may have
+    /// changed it). Returns `false` (and writes nothing) if the job is no
+    /// longer this owner's.
     pub async fn complete(
         &self,
-        job_id: i64,
+        job: &ClaimedJob,
         owner: &str,
-        run_id: i64,
         frames: &[FrameRow],
         analysis_json: &str,
     ) -> Result<bool, StoreError> {
@@ -249,7 +254,7 @@ impl Store {
              lease_owner = NULL, lease_until_us = NULL WHERE id = ?2 AND status = 'running' AND lease_owner = ?3",
         )
         .bind(now_us())
-        .bind(job_id)
+        .bind(job.id)
         .bind(owner)
         .execute(&mut *tx)
         .await?;
@@ -258,29 +263,31 @@ impl Store {
             return Ok(false);
         }
         sqlx::query("DELETE FROM frames WHERE run_id = ?1")
-            .bind(run_id)
+            .bind(job.run_id)
             .execute(&mut *tx)
             .await?;
-        super::frames::insert_frames(&mut tx, run_id, frames).await?;
-        let serial: String =
-            sqlx::query_scalar("UPDATE runs SET analysis_json = ?1 WHERE id = ?2 RETURNING serial")
-                .bind(analysis_json)
-                .bind(run_id)
-                .fetch_one(&mut *tx)
-                .await?;
-        enqueue_delivery(&mut tx, job_id).await?;
+        super::frames::insert_frames(&mut tx, job.run_id, frames).await?;
+        let serial: String = sqlx::query_scalar(
+            "UPDATE runs SET analysis_json = ?1, frame_s = ?2 WHERE id = ?3 RETURNING serial",
+        )
+        .bind(analysis_json)
+        .bind(job.params.frame_s)
+        .bind(job.run_id)
+        .fetch_one(&mut *tx)
+        .await?;
+        enqueue_delivery(&mut tx, job.id).await?;
         tx.commit().await?;
         self.bump_generation(&serial);
         Ok(true)
     }
 
     /// Records a failed attempt: back to the queue while attempts remain
-    /// and `retry` is true, else failed for good with `error_json`.
+    /// and `retry` is true, else failed for good with `error`.
     pub async fn fail(
         &self,
         job_id: i64,
         owner: &str,
-        error_json: &str,
+        error: &JobError,
         retry: bool,
     ) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
@@ -292,7 +299,7 @@ impl Store {
         )
         .bind(retry)
         .bind(now_us())
-        .bind(error_json)
+        .bind(serde_json::to_string(error).map_err(|e| StoreError::Corrupt(e.to_string()))?)
         .bind(job_id)
         .bind(owner)
         .execute(&mut *tx)

@@ -26,14 +26,15 @@ use sqlx::sqlite::{
 };
 use thiserror::Error;
 
+pub use crate::job::JobStatus;
 pub use deliveries::{
     AttemptOutcome, BusyDeliveries, CallbackRecord, DeliveryAttempt, DueDelivery,
 };
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
-pub use jobs::{ClaimedJob, JobFilter, JobParams};
+pub use jobs::{ClaimedJob, JobFilter};
 pub use keys::{KeyRecord, StoredKey};
-pub use records::{BatchRecord, GyroRecord, JobRecord, JobStatus, RunRecord};
+pub use records::{BatchRecord, GyroRecord, JobRecord, RunRecord};
 pub use runs::{NewRun, QueueFull, UploadOutcome};
 pub use samples::{decode_samples, encode_samples};
 

@@ -1,51 +1,12 @@
 //! Rows as the service sees them, read back from the database.
 
-use serde::Serialize;
 use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
 
 use super::StoreError;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum JobStatus {
-    Queued,
-    Running,
-    Succeeded,
-    Failed,
-    Canceled,
-}
-
-impl JobStatus {
-    pub const ALL: [JobStatus; 5] = [
-        JobStatus::Queued,
-        JobStatus::Running,
-        JobStatus::Succeeded,
-        JobStatus::Failed,
-        JobStatus::Canceled,
-    ];
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            JobStatus::Queued => "queued",
-            JobStatus::Running => "running",
-            JobStatus::Succeeded => "succeeded",
-            JobStatus::Failed => "failed",
-            JobStatus::Canceled => "canceled",
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|j| j.as_str() == s)
-    }
-
-    pub fn is_final(self) -> bool {
-        matches!(
-            self,
-            JobStatus::Succeeded | JobStatus::Failed | JobStatus::Canceled
-        )
-    }
-}
+use super::jobs::params_of;
+use crate::job::{JobError, JobParams, JobStatus};
+use crate::recording::{Format, InputKind, Signal, Unit};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct GyroRecord {
@@ -64,12 +25,14 @@ pub struct RunRecord {
     pub sample_rate_hz: f64,
     pub n_samples: i64,
     pub axes: Vec<String>,
-    pub input_kind: String,
-    pub unit: String,
-    pub format: String,
+    pub input_kind: InputKind,
+    pub unit: Unit,
+    pub format: Format,
     pub scale: f64,
+    /// The frame length of the stored analysis (before the first one, the
+    /// one the upload asked for), s.
     pub frame_s: f64,
-    pub signal: String,
+    pub signal: Signal,
     pub body_bytes: i64,
     pub started_us: i64,
     pub created_us: i64,
@@ -93,18 +56,28 @@ impl RunRecord {
             sample_rate_hz: row.try_get("sample_rate_hz")?,
             n_samples: row.try_get("n_samples")?,
             axes,
-            input_kind: row.try_get("input_kind")?,
-            unit: row.try_get("unit")?,
-            format: row.try_get("format")?,
+            input_kind: stored(row, "input_kind", |s| s.parse().ok())?,
+            unit: stored(row, "unit", |s| s.parse().ok())?,
+            format: stored(row, "format", |s| s.parse().ok())?,
             scale: row.try_get("scale")?,
             frame_s: row.try_get("frame_s")?,
-            signal: row.try_get("signal")?,
+            signal: stored(row, "signal", Signal::parse)?,
             body_bytes: row.try_get("body_bytes")?,
             started_us: row.try_get("started_us")?,
             created_us: row.try_get("created_us")?,
             analysed: row.try_get("analysed")?,
         })
     }
+}
+
+/// A text column of `runs` read back as the type it was written from.
+fn stored<T>(
+    row: &SqliteRow,
+    column: &str,
+    parse: impl Fn(&str) -> Option<T>,
+) -> Result<T, StoreError> {
+    let text: String = row.try_get(column)?;
+    parse(&text).ok_or_else(|| StoreError::Corrupt(format!("runs.{column} {text:?}")))
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -114,11 +87,11 @@ pub struct JobRecord {
     pub serial: String,
     pub batch_id: Option<i64>,
     pub status: JobStatus,
-    pub params_json: String,
+    pub params: JobParams,
     pub progress: f64,
     pub attempts: i64,
     pub max_attempts: i64,
-    pub error_json: Option<String>,
+    pub error: Option<JobError>,
     pub created_us: i64,
     pub started_us: Option<i64>,
     pub finished_us: Option<i64>,
@@ -137,16 +110,24 @@ impl JobRecord {
             batch_id: row.try_get("batch_id")?,
             status: JobStatus::parse(&status)
                 .ok_or_else(|| StoreError::Corrupt(format!("jobs.status {status:?}")))?,
-            params_json: row.try_get("params_json")?,
+            params: params_of(&row.try_get::<String, _>("params_json")?)?,
             progress: row.try_get("progress")?,
             attempts: row.try_get("attempts")?,
             max_attempts: row.try_get("max_attempts")?,
-            error_json: row.try_get("error_json")?,
+            error: row
+                .try_get::<Option<String>, _>("error_json")?
+                .map(|e| error_of(&e))
+                .transpose()?,
             created_us: row.try_get("created_us")?,
             started_us: row.try_get("started_us")?,
             finished_us: row.try_get("finished_us")?,
         })
     }
+}
+
+/// Reads `jobs.error_json` back.
+pub(super) fn error_of(text: &str) -> Result<JobError, StoreError> {
+    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("jobs.error_json: {e}")))
 }
 
 #[derive(Debug, Clone, PartialEq)]

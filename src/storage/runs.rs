@@ -5,6 +5,9 @@ use sqlx::Row;
 
 use super::records::{JOB_COLUMNS, JobRecord, RUN_COLUMNS, RunRecord};
 use super::{Store, StoreError, now_us};
+use crate::analysis::StoredReport;
+use crate::job::JobParams;
+use crate::recording::{Format, InputKind, Signal, Unit};
 use sqlx::AssertSqlSafe;
 
 /// A validated upload, ready to be stored.
@@ -17,12 +20,11 @@ pub struct NewRun {
     pub sample_rate_hz: f64,
     pub n_samples: i64,
     pub axes: Vec<String>,
-    pub input_kind: String,
-    pub unit: String,
-    pub format: String,
+    pub input_kind: InputKind,
+    pub unit: Unit,
+    pub format: Format,
     pub scale: f64,
-    pub frame_s: f64,
-    pub signal: String,
+    pub signal: Signal,
     /// Samples in the internal scale, f64 little-endian, axis after axis.
     pub samples: Vec<u8>,
     pub body_bytes: i64,
@@ -95,14 +97,14 @@ impl Store {
     pub async fn insert_upload(
         &self,
         run: &NewRun,
-        params_json: &str,
+        params: &JobParams,
         max_attempts: i64,
         max_queue: i64,
     ) -> Result<UploadOutcome, StoreError> {
         let (_, mut outcomes) = self
             .insert_uploads(
                 std::slice::from_ref(run),
-                params_json,
+                params,
                 max_attempts,
                 max_queue,
                 false,
@@ -120,7 +122,7 @@ impl Store {
     pub async fn insert_uploads(
         &self,
         runs: &[NewRun],
-        params_json: &str,
+        params: &JobParams,
         max_attempts: i64,
         max_queue: i64,
         batch: bool,
@@ -209,12 +211,13 @@ impl Store {
             .bind(run.sample_rate_hz)
             .bind(run.n_samples)
             .bind(axes_json)
-            .bind(&run.input_kind)
-            .bind(&run.unit)
-            .bind(&run.format)
+            .bind(run.input_kind.as_str())
+            .bind(run.unit.as_str())
+            .bind(run.format.as_str())
             .bind(run.scale)
-            .bind(run.frame_s)
-            .bind(&run.signal)
+            // Until its first analysis, a run's frame length is its job's.
+            .bind(params.frame_s)
+            .bind(run.signal.as_str())
             .bind(&run.samples)
             .bind(run.body_bytes)
             .bind(run.started_us)
@@ -225,7 +228,7 @@ impl Store {
                 &mut tx,
                 run_id,
                 batch_id,
-                params_json,
+                params,
                 max_attempts,
                 now,
                 run.callback_url.as_deref(),
@@ -297,6 +300,17 @@ impl Store {
                 .fetch_optional(&self.reads)
                 .await?;
         Ok(v.flatten())
+    }
+
+    /// The run's last successful analysis, read back for charts and exports.
+    pub async fn analysis(&self, run_id: i64) -> Result<Option<StoredReport>, StoreError> {
+        self.analysis_json(run_id)
+            .await?
+            .map(|text| {
+                StoredReport::from_json(&text)
+                    .map_err(|e| StoreError::Corrupt(format!("runs.analysis_json: {e}")))
+            })
+            .transpose()
     }
 
     /// Deletes a run with its frames and jobs; returns its serial if it existed.

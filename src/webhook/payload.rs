@@ -3,12 +3,14 @@
 //! (the five IEEE 952 coefficients with their units). The full analysis
 //! stays at `GET /v1/runs/{id}/analysis`.
 
-use serde::Deserialize;
 use serde_json::{Value, json};
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 
 use super::EVENT_JOB_FINISHED;
+use crate::analysis::StoredReport;
+use crate::fit::Term;
+use crate::job::{JobError, JobStatus};
 
 /// A job that has just become final, as storage reads it back.
 #[derive(Debug, Clone)]
@@ -16,42 +18,15 @@ pub struct JobOutcome<'a> {
     pub job_id: i64,
     pub run_id: i64,
     pub serial: &'a str,
-    /// succeeded, failed or canceled.
-    pub status: &'a str,
+    /// Succeeded, failed or canceled.
+    pub status: JobStatus,
     pub attempts: i64,
-    /// The job's error JSON (failed jobs).
-    pub error_json: Option<&'a str>,
+    /// The job's error (failed jobs).
+    pub error: Option<&'a JobError>,
     pub finished_us: Option<i64>,
-    /// The run's analysis JSON (succeeded jobs).
-    pub analysis_json: Option<&'a str>,
+    /// The run's analysis (succeeded jobs).
+    pub analysis: Option<&'a StoredReport>,
 }
-
-/// Only what the summary needs of the stored analysis; the rest (curves,
-/// frames) is skipped by the parser.
-#[derive(Deserialize)]
-struct StoredAnalysis {
-    n_samples: Option<u64>,
-    duration_s: Option<f64>,
-    frame_s: Option<f64>,
-    #[serde(default)]
-    axes: Vec<StoredAxis>,
-}
-
-#[derive(Deserialize)]
-struct StoredAxis {
-    name: String,
-    coefficients: Value,
-    #[serde(default)]
-    frames: Vec<serde::de::IgnoredAny>,
-}
-
-const COEFFICIENT_UNITS: [(&str, &str); 5] = [
-    ("Q", "arcsec"),
-    ("N", "deg/sqrt(h)"),
-    ("B", "deg/h"),
-    ("K", "deg/h/sqrt(h)"),
-    ("R", "deg/h^2"),
-];
 
 fn rfc3339(us: i64) -> Option<String> {
     OffsetDateTime::from_unix_timestamp_nanos(i128::from(us) * 1000)
@@ -59,26 +34,24 @@ fn rfc3339(us: i64) -> Option<String> {
         .and_then(|t| t.format(&Rfc3339).ok())
 }
 
-fn summary(analysis_json: &str) -> Value {
-    let Ok(a) = serde_json::from_str::<StoredAnalysis>(analysis_json) else {
-        return Value::Null;
-    };
+fn summary(a: &StoredReport) -> Value {
     let axes: Vec<Value> = a
         .axes
         .iter()
         .map(|axis| {
             let mut row = serde_json::Map::new();
             row.insert("axis".into(), json!(axis.name));
-            for (name, _) in COEFFICIENT_UNITS {
-                row.insert(name.into(), axis.coefficients.get(name).cloned().into());
+            for term in Term::ALL {
+                let value = axis.coefficients.and_then(|c| c.get(term));
+                row.insert(term.name().into(), json!(value));
             }
             row.insert("frames".into(), json!(axis.frames.len()));
             Value::Object(row)
         })
         .collect();
-    let mut units: serde_json::Map<String, Value> = COEFFICIENT_UNITS
+    let mut units: serde_json::Map<String, Value> = Term::ALL
         .iter()
-        .map(|(k, v)| (k.to_string(), json!(v)))
+        .map(|t| (t.name().to_string(), json!(t.unit())))
         .collect();
     units.insert("duration_s".into(), json!("s"));
     units.insert("frame_s".into(), json!("s"));
@@ -94,11 +67,8 @@ fn summary(analysis_json: &str) -> Value {
 /// The body of a `job.finished` delivery, serialized once: these exact
 /// bytes are stored, signed and sent on every attempt.
 pub fn build_payload(job: &JobOutcome<'_>) -> String {
-    let error = job
-        .error_json
-        .map(|e| serde_json::from_str::<Value>(e).unwrap_or_else(|_| json!({"detail": e})));
-    let summary = match (job.status, job.analysis_json) {
-        ("succeeded", Some(a)) => summary(a),
+    let summary = match (job.status, job.analysis) {
+        (JobStatus::Succeeded, Some(a)) => summary(a),
         _ => Value::Null,
     };
     json!({
@@ -108,7 +78,7 @@ pub fn build_payload(job: &JobOutcome<'_>) -> String {
         "serial": job.serial,
         "status": job.status,
         "attempts": job.attempts,
-        "error": error,
+        "error": job.error,
         "finished_at": job.finished_us.and_then(rfc3339),
         "summary": summary,
         "links": {
@@ -124,9 +94,9 @@ mod tests {
     use super::*;
 
     fn outcome<'a>(
-        status: &'a str,
-        error: Option<&'a str>,
-        analysis: Option<&'a str>,
+        status: JobStatus,
+        error: Option<&'a JobError>,
+        analysis: Option<&'a StoredReport>,
     ) -> JobOutcome<'a> {
         JobOutcome {
             job_id: 7,
@@ -134,9 +104,9 @@ mod tests {
             serial: "SN-1",
             status,
             attempts: 1,
-            error_json: error,
+            error,
             finished_us: Some(1_700_000_000_000_000),
-            analysis_json: analysis,
+            analysis,
         }
     }
 
@@ -145,9 +115,13 @@ mod tests {
         let analysis = r#"{"n_samples":1000,"duration_s":2.0,"frame_s":1.0,"allan":{},
             "axes":[{"name":"x","allan":{"tau_s":[1,2]},"coefficients":{"Q":0.1,"N":0.01,"B":0.002,"K":0.3,"R":0.0},
             "frames":[{"index":0},{"index":1}]}]}"#;
-        let body: Value =
-            serde_json::from_str(&build_payload(&outcome("succeeded", None, Some(analysis))))
-                .unwrap();
+        let analysis = StoredReport::from_json(analysis).unwrap();
+        let body: Value = serde_json::from_str(&build_payload(&outcome(
+            JobStatus::Succeeded,
+            None,
+            Some(&analysis),
+        )))
+        .unwrap();
         assert_eq!(body["event"], "job.finished");
         assert_eq!(body["job_id"], 7);
         assert_eq!(body["finished_at"], "2023-11-14T22:13:20Z");
@@ -162,18 +136,21 @@ mod tests {
 
     #[test]
     fn failure_carries_the_error() {
+        let error: JobError =
+            serde_json::from_str(r#"{"type":"analysis","detail":"too short"}"#).unwrap();
         let body: Value = serde_json::from_str(&build_payload(&outcome(
-            "failed",
-            Some(r#"{"type":"analysis","detail":"too short"}"#),
+            JobStatus::Failed,
+            Some(&error),
             None,
         )))
         .unwrap();
         assert_eq!(body["status"], "failed");
+        assert_eq!(body["error"]["type"], "analysis");
         assert_eq!(body["error"]["detail"], "too short");
         assert_eq!(body["summary"], Value::Null);
         let canceled: Value =
-            serde_json::from_str(&build_payload(&outcome("canceled", Some("not json"), None)))
+            serde_json::from_str(&build_payload(&outcome(JobStatus::Canceled, None, None)))
                 .unwrap();
-        assert_eq!(canceled["error"]["detail"], "not json");
+        assert_eq!(canceled["error"], Value::Null);
     }
 }

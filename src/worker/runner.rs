@@ -5,15 +5,15 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use serde_json::json;
 use tokio::sync::{Notify, watch};
 
 use super::results::{forecasts_for, frame_rows};
-use crate::analysis::{self, AnalysisError, AnalysisParams};
+use crate::analysis;
 use crate::fit::Term;
+use crate::job::{JobError, JobErrorKind};
 use crate::metrics::Metrics;
-use crate::recording::{InputKind, Recording, Signal, Unit};
-use crate::storage::{ClaimedJob, JobParams, Store, StoreError, decode_samples, now_us};
+use crate::recording::Recording;
+use crate::storage::{ClaimedJob, Store, StoreError, decode_samples, now_us};
 
 /// How the workers run.
 #[derive(Debug, Clone)]
@@ -133,7 +133,7 @@ struct Ctx {
 /// Why one attempt at a job ended without a result.
 enum Failure {
     /// The input or parameters cannot be analysed: retrying cannot help.
-    Permanent(serde_json::Value),
+    Permanent(JobError),
     /// The database failed: try again later.
     Transient(StoreError),
 }
@@ -170,9 +170,9 @@ impl Ctx {
             }
             Err(Failure::Permanent(error)) => {
                 self.metrics.job_finished("failed", started.elapsed());
-                tracing::warn!(job = job.id, error = %error, "job failed");
+                tracing::warn!(job = job.id, error = %error.detail, "job failed");
                 self.store
-                    .fail(job.id, &self.config.owner, &error.to_string(), false)
+                    .fail(job.id, &self.config.owner, &error, false)
                     .await?;
             }
             Err(Failure::Transient(e)) if e.is_storage_unavailable() => {
@@ -183,10 +183,9 @@ impl Ctx {
             }
             Err(Failure::Transient(e)) => {
                 tracing::warn!(job = job.id, error = %e, "job attempt failed; will retry");
-                let error =
-                    json!({"type": "storage", "title": "storage error", "detail": e.to_string()});
+                let error = JobError::storage(e.to_string());
                 self.store
-                    .fail(job.id, &self.config.owner, &error.to_string(), true)
+                    .fail(job.id, &self.config.owner, &error, true)
                     .await?;
             }
         }
@@ -198,53 +197,29 @@ impl Ctx {
         let run = store
             .run(job.run_id)
             .await
-            .map_err(Failure::Transient)?
+            .map_err(Failure::of_store)?
             .ok_or_else(|| {
-                Failure::Permanent(problem("run_missing", "the job's run no longer exists"))
+                Failure::permanent(JobErrorKind::RunMissing, "the job's run no longer exists")
             })?;
-        let params: JobParams = serde_json::from_str(&job.params_json).map_err(|e| {
-            Failure::Permanent(problem("bad_params", &format!("job parameters: {e}")))
-        })?;
         let bytes = store
             .samples(run.id)
             .await
             .map_err(Failure::Transient)?
             .ok_or_else(|| {
-                Failure::Permanent(problem("run_missing", "the run's samples are gone"))
+                Failure::permanent(JobErrorKind::RunMissing, "the run's samples are gone")
             })?;
         let axes = decode_samples(&bytes, &run.axes)
-            .map_err(|e| Failure::Permanent(problem("corrupt", &e.to_string())))?;
+            .map_err(|e| Failure::permanent(JobErrorKind::Corrupt, e.to_string()))?;
         drop(bytes);
         let rec = Recording {
             sample_rate_hz: run.sample_rate_hz,
-            kind: run
-                .input_kind
-                .parse::<InputKind>()
-                .map_err(|e| Failure::Permanent(problem("corrupt", &e.to_string())))?,
-            unit: run
-                .unit
-                .parse::<Unit>()
-                .map_err(|e| Failure::Permanent(problem("corrupt", &e.to_string())))?,
-            signal: Signal::parse(&run.signal).ok_or_else(|| {
-                Failure::Permanent(problem(
-                    "corrupt",
-                    &format!("unknown stored signal {:?}", run.signal),
-                ))
-            })?,
+            kind: run.input_kind,
+            unit: run.unit,
+            signal: run.signal,
             axes,
             timing: None,
         };
-        let analysis_params = AnalysisParams {
-            frame_s: params.frame_s,
-            step_s: params.step_s,
-            taus: match &params.taus {
-                Some(t) => t.parse().map_err(|e: crate::allan::AllanError| {
-                    Failure::Permanent(problem("bad_params", &e.to_string()))
-                })?,
-                None => Default::default(),
-            },
-            ..AnalysisParams::default()
-        };
+        let analysis_params = job.params.analysis_params();
 
         let progress = Arc::new(AtomicU64::new(0f64.to_bits()));
         let (tx, rx) = tokio::sync::oneshot::channel();
@@ -277,25 +252,27 @@ impl Ctx {
         };
         let report = match outcome {
             Err(_) => {
-                return Err(Failure::Permanent(problem(
-                    "internal",
+                return Err(Failure::permanent(
+                    JobErrorKind::Internal,
                     "the analysis failed unexpectedly",
-                )));
+                ));
             }
             Ok(Err(_)) => {
-                return Err(Failure::Permanent(problem(
-                    "internal",
+                return Err(Failure::permanent(
+                    JobErrorKind::Internal,
                     "the analysis panicked",
-                )));
+                ));
             }
-            Ok(Ok(Err(e))) => return Err(Failure::Permanent(analysis_problem(&e))),
+            Ok(Ok(Err(e))) => {
+                return Err(Failure::permanent(JobErrorKind::Analysis, e.to_string()));
+            }
             Ok(Ok(Ok(report))) => report,
         };
         let rows = frame_rows(&report, run.started_us);
         let json = serde_json::to_string(&report)
-            .map_err(|e| Failure::Permanent(problem("internal", &e.to_string())))?;
+            .map_err(|e| Failure::permanent(JobErrorKind::Internal, e.to_string()))?;
         let done = store
-            .complete(job.id, &self.config.owner, run.id, &rows, &json)
+            .complete(job, &self.config.owner, &rows, &json)
             .await
             .map_err(Failure::Transient)?;
         if done && let Err(e) = refresh_forecasts(store, &run.serial).await {
@@ -305,12 +282,19 @@ impl Ctx {
     }
 }
 
-fn problem(kind: &str, detail: &str) -> serde_json::Value {
-    json!({"type": kind, "title": "analysis failed", "detail": detail})
-}
+impl Failure {
+    fn permanent(kind: JobErrorKind, detail: impl Into<String>) -> Self {
+        Failure::Permanent(JobError::analysis(kind, detail))
+    }
 
-fn analysis_problem(e: &AnalysisError) -> serde_json::Value {
-    problem("analysis", &e.to_string())
+    /// A run that cannot be read back fails the job; a database that
+    /// cannot be read is retried.
+    fn of_store(e: StoreError) -> Self {
+        match e {
+            StoreError::Corrupt(detail) => Failure::permanent(JobErrorKind::Corrupt, detail),
+            other => Failure::Transient(other),
+        }
+    }
 }
 
 /// Recomputes and caches every forecast of a serial: each axis, each
