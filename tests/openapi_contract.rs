@@ -12,10 +12,11 @@ use common::openapi;
 use reqwest::header::{CONTENT_TYPE, HeaderMap, LOCATION, RETRY_AFTER};
 use serde_json::{Value, json};
 
+/// The routes the router is built from.
 fn router_routes() -> BTreeSet<(String, String)> {
-    gyrocast::http::ROUTES
+    gyrocast::http::route_table()
         .iter()
-        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .map(|e| (e.method.to_string(), e.path.to_string()))
         .collect()
 }
 
@@ -24,15 +25,15 @@ fn spec_and_router_document_the_same_routes() {
     let router = router_routes();
     assert_eq!(
         router.len(),
-        gyrocast::http::ROUTES.len(),
-        "ROUTES lists a route twice"
+        gyrocast::http::route_table().len(),
+        "the route table lists a route twice"
     );
     let spec: BTreeSet<(String, String)> = openapi::operations().into_iter().collect();
     let missing: Vec<_> = router.difference(&spec).collect();
     let extra: Vec<_> = spec.difference(&router).collect();
     assert!(
         missing.is_empty() && extra.is_empty(),
-        "routes in ROUTES but not in openapi.yaml: {missing:?}; in openapi.yaml but not in ROUTES: {extra:?}"
+        "routes in the router but not in openapi.yaml: {missing:?}; in openapi.yaml but not in the router: {extra:?}"
     );
 }
 

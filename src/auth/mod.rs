@@ -8,4 +8,4 @@ mod key;
 mod role;
 
 pub use key::{ApiKey, KeyError, PresentedKey, digest};
-pub use role::{Role, required_role};
+pub use role::Role;

@@ -1,6 +1,7 @@
-//! Roles and the role each request needs. Roles are ordered: an admin key
+//! Roles and the role each method needs. Roles are ordered: an admin key
 //! may do everything a write key may, and a write key everything a read key
-//! may.
+//! may. Which endpoints need no key at all is the route table's business
+//! (`http::routes`).
 
 use std::fmt;
 use std::str::FromStr;
@@ -52,21 +53,17 @@ impl FromStr for Role {
     }
 }
 
-/// The role a request needs, or `None` for the open endpoints (liveness,
-/// readiness, the API description and the dashboard's static files, which
-/// hold no data).
-pub fn required_role(method: &Method, path: &str) -> Option<Role> {
-    if matches!(
-        path,
-        "/healthz" | "/readyz" | "/openapi.yaml" | "/" | "/dashboard/app.js" | "/dashboard/app.css"
-    ) {
-        return None;
+impl Role {
+    /// The role a request with `method` needs on any endpoint that takes
+    /// a key: reads need read, deletes admin, and every other method
+    /// (uploads, cancel, reanalyze, and methods no route takes) write.
+    pub fn needed_for(method: &Method) -> Role {
+        match *method {
+            Method::GET | Method::HEAD | Method::OPTIONS => Role::Read,
+            Method::DELETE => Role::Admin,
+            _ => Role::Write,
+        }
     }
-    Some(match *method {
-        Method::GET | Method::HEAD | Method::OPTIONS => Role::Read,
-        Method::DELETE => Role::Admin,
-        _ => Role::Write,
-    })
 }
 
 #[cfg(test)]
@@ -82,29 +79,12 @@ mod tests {
     }
 
     #[test]
-    fn requests_map_to_roles() {
-        assert_eq!(required_role(&Method::GET, "/v1/fleet"), Some(Role::Read));
-        assert_eq!(
-            required_role(&Method::POST, "/v1/gyros/A/runs"),
-            Some(Role::Write)
-        );
-        assert_eq!(
-            required_role(&Method::DELETE, "/v1/runs/1"),
-            Some(Role::Admin)
-        );
-        assert_eq!(required_role(&Method::GET, "/healthz"), None);
-        assert_eq!(required_role(&Method::GET, "/readyz"), None);
-        assert_eq!(required_role(&Method::GET, "/"), None);
-        assert_eq!(required_role(&Method::GET, "/dashboard/app.js"), None);
-        assert_eq!(
-            required_role(&Method::GET, "/dashboard/../v1/fleet"),
-            Some(Role::Read)
-        );
+    fn methods_map_to_roles() {
+        assert_eq!(Role::needed_for(&Method::GET), Role::Read);
+        assert_eq!(Role::needed_for(&Method::POST), Role::Write);
+        assert_eq!(Role::needed_for(&Method::DELETE), Role::Admin);
         // An unknown method still needs a key: it never slips through.
-        assert_eq!(
-            required_role(&Method::PATCH, "/v1/runs/1"),
-            Some(Role::Write)
-        );
+        assert_eq!(Role::needed_for(&Method::PATCH), Role::Write);
     }
 
     #[test]

@@ -13,12 +13,16 @@ use super::improved::{
     ImprovedParams, Processed, fit_improved, one_step_prediction, smoothed_target,
 };
 use super::{
-    Accuracy, Gm11, GreyError, LevelRatioTest, MIN_POINTS, ResidualCorrection, ResidualSkip,
-    check_finite, level_ratio_test,
+    Accuracy, Gm11, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
+    ResidualSkip, check_finite, level_ratio_test,
 };
 
 /// Largest accepted forecast horizon.
 pub const MAX_HORIZON: usize = 10_000;
+
+/// Steps forecast when a request does not say: the fleet question's "within
+/// 30 frames". The HTTP API, the CLI and the forecast cache use it.
+pub const DEFAULT_HORIZON: usize = 30;
 
 /// Which model to run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -225,10 +229,10 @@ pub fn positivity_shift(x: &[f64]) -> f64 {
 
 fn check_request(series: &[f64], req: &ForecastRequest) -> Result<usize, GreyError> {
     if req.horizon > MAX_HORIZON {
-        return Err(GreyError::HorizonTooLarge {
+        return Err(GreyError::Request(RequestError::HorizonTooLarge {
             horizon: req.horizon,
             max: MAX_HORIZON,
-        });
+        }));
     }
     if series.len() < MIN_POINTS {
         return Err(GreyError::TooFewPoints {
@@ -239,13 +243,13 @@ fn check_request(series: &[f64], req: &ForecastRequest) -> Result<usize, GreyErr
     }
     check_finite("series", series)?;
     if req.holdout >= series.len() {
-        return Err(GreyError::HoldoutTooLarge {
+        return Err(GreyError::Request(RequestError::HoldoutTooLarge {
             holdout: req.holdout,
             len: series.len(),
-        });
+        }));
     }
     if req.holdout == 1 {
-        return Err(GreyError::HoldoutOfOne);
+        return Err(GreyError::Request(RequestError::HoldoutOfOne));
     }
     let n = series.len() - req.holdout;
     if n < MIN_POINTS {

@@ -25,7 +25,8 @@ pub mod rolling;
 
 pub use accuracy::{Accuracy, grade_from_c, grade_from_p, posterior_check};
 pub use forecast::{
-    Against, FitAccuracy, ForecastReport, ForecastRequest, MAX_HORIZON, Model, Validation, forecast,
+    Against, DEFAULT_HORIZON, FitAccuracy, ForecastReport, ForecastRequest, MAX_HORIZON, Model,
+    Validation, forecast,
 };
 pub use gm11::{Gm11, MAX_ABS_A, MIN_POINTS};
 pub use improved::{ImprovedFit, ImprovedParams, Processed};
@@ -59,12 +60,9 @@ pub enum GreyError {
         index: usize,
         value: f64,
     },
-    #[error("holdout: {holdout} must be smaller than the series length {len}")]
-    HoldoutTooLarge { holdout: usize, len: usize },
-    #[error("holdout: must be 0 or at least 2 (C needs the spread of the held-out values), got 1")]
-    HoldoutOfOne,
-    #[error("horizon: {horizon} exceeds the maximum {max}")]
-    HorizonTooLarge { horizon: usize, max: usize },
+    /// The request's own parameters cannot be met, whatever the series.
+    #[error("{parameter}: {0}", parameter = .0.parameter())]
+    Request(RequestError),
     #[error("{parameter}: development coefficient a = {a} has |a| >= 2, GM(1,1) is not meaningful")]
     DevelopmentCoefficient { parameter: &'static str, a: f64 },
     #[error("{parameter}: least-squares system is rank deficient or non-finite ({reason})")]
@@ -87,6 +85,28 @@ pub enum GreyError {
     },
     #[error("wavelet: {0}")]
     Wavelet(#[from] WaveletError),
+}
+
+/// A forecast request that cannot be met: its parameter is a field, so
+/// callers name it without reading the message.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RequestError {
+    #[error("{holdout} must be smaller than the series length {len}")]
+    HoldoutTooLarge { holdout: usize, len: usize },
+    #[error("must be 0 or at least 2 (C needs the spread of the held-out values), got 1")]
+    HoldoutOfOne,
+    #[error("{horizon} exceeds the maximum {max}")]
+    HorizonTooLarge { horizon: usize, max: usize },
+}
+
+impl RequestError {
+    /// The request parameter at fault.
+    pub fn parameter(&self) -> &'static str {
+        match self {
+            RequestError::HoldoutTooLarge { .. } | RequestError::HoldoutOfOne => "holdout",
+            RequestError::HorizonTooLarge { .. } => "horizon",
+        }
+    }
 }
 
 /// First non-finite value of `x`, as an error naming `parameter`.

@@ -14,7 +14,7 @@ use axum::response::{IntoResponse, Response};
 
 use super::problem::ApiError;
 use super::state::AppState;
-use crate::auth::{PresentedKey, Role, required_role};
+use crate::auth::{PresentedKey, Role};
 
 use super::body::DRAIN_TIME;
 
@@ -54,9 +54,10 @@ impl AuthPolicy {
 }
 
 pub async fn require_key(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
-    let Some(needed) = required_role(req.method(), req.uri().path()) else {
+    if super::routes::is_open_path(req.uri().path()) {
         return next.run(req).await;
-    };
+    }
+    let needed = Role::needed_for(req.method());
     // Only the parts the check needs: a request body is not Sync, so the
     // request itself cannot be held across an await.
     let method = req.method().clone();

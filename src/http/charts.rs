@@ -8,22 +8,13 @@ use axum::response::Response;
 use bytes::Bytes;
 
 use super::cache::cached;
-use super::gyros::{Forecasted, run_forecast};
-use super::params::{Query, check_serial, parse_id};
+use super::params::{PathSerial, parse_id};
 use super::problem::ApiError;
+use super::query::{AllanChartQuery, EndpointQuery, ForecastChartQuery, FramesChartQuery};
 use super::state::AppState;
 use crate::analysis::StoredReport;
-use crate::chart::{
-    self, ForecastChart, Size, StoredChartError, allan_of_report, frames_of_report,
-};
-
-const SIZE_PARAMS: [&str; 2] = ["width", "height"];
-
-fn size(q: &Query) -> Result<Size, ApiError> {
-    let w = q.integer("width", 400, 4000)?.map(|v| v as u32);
-    let h = q.integer("height", 300, 4000)?.map(|v| v as u32);
-    Ok(Size::or_default(w, h))
-}
+use crate::chart::{self, ForecastChart, StoredChartError, allan_of_report, frames_of_report};
+use crate::service::forecast;
 
 fn chart_error(e: StoredChartError) -> ApiError {
     match e {
@@ -40,28 +31,30 @@ async fn analysis_of(state: &AppState, id: i64) -> Result<(String, StoredReport)
         .run(id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
-    let json = state.store.analysis(id).await?.ok_or_else(|| {
+    let report = state.store.analysis(id).await?.ok_or_else(|| {
         ApiError::NotFound(format!(
             "run {id} has no analysis yet: its job has not succeeded"
         ))
     })?;
-    Ok((run.serial, json))
+    Ok((run.serial, report))
 }
 
-/// A chart of run `id`'s stored analysis: parses the query (`names` plus
-/// width and height), reads the analysis and renders it off the async
-/// threads with `render(json, query, size, serial)`; cached under `kind`.
-async fn run_chart<F>(
+/// A chart of run `id`'s stored analysis: parses the id and the query,
+/// reads the analysis and renders it off the async threads with
+/// `render(report, query, title)`; cached under `kind`.
+async fn run_chart<Q, F>(
     state: AppState,
     kind: &'static str,
     id: String,
     raw: Option<String>,
-    names: &'static [&'static str],
     render: F,
 ) -> Result<Response, ApiError>
 where
-    F: FnOnce(&StoredReport, &Query, Size, &str) -> Result<String, ApiError> + Send + 'static,
+    Q: EndpointQuery + Send + 'static,
+    F: FnOnce(&StoredReport, &Q, &str) -> Result<String, ApiError> + Send + 'static,
 {
+    let id = parse_id("id", &id)?;
+    let query = Q::parse(raw.as_deref())?;
     let key = format!("{kind}/{id}?{}", raw.as_deref().unwrap_or(""));
     let generation = state.store.generation();
     let cache = state.cache.clone();
@@ -71,13 +64,9 @@ where
         generation,
         chart::CONTENT_TYPE,
         || async move {
-            let id = parse_id("id", &id)?;
-            let allowed: Vec<&str> = names.iter().chain(&SIZE_PARAMS).copied().collect();
-            let q = Query::parse(raw.as_deref(), &allowed)?;
-            let size = size(&q)?;
-            let (serial, json) = analysis_of(&state, id).await?;
+            let (serial, report) = analysis_of(&state, id).await?;
             let title = format!("{serial} · run {id}");
-            let svg = tokio::task::spawn_blocking(move || render(&json, &q, size, &title))
+            let svg = tokio::task::spawn_blocking(move || render(&report, &query, &title))
                 .await
                 .map_err(|_| ApiError::Internal)??;
             Ok(Bytes::from(svg))
@@ -96,12 +85,11 @@ pub async fn allan(
         "allan.svg",
         id,
         raw,
-        &["axis"],
-        |json, q, size, title| {
-            let axis = q.text("axis");
+        |report, q: &AllanChartQuery, title| {
+            let axis = q.axis.as_deref();
             let title = format!("{title} · axis {}", axis.unwrap_or("(first)"));
-            allan_of_report(json, axis, &title)
-                .map(|c| c.render(size))
+            allan_of_report(report, axis, &title)
+                .map(|c| c.render(q.size))
                 .map_err(chart_error)
         },
     )
@@ -118,12 +106,10 @@ pub async fn frames(
         "frames.svg",
         id,
         raw,
-        &["axis", "coef"],
-        |json, q, size, title| {
-            let term = q.term()?;
-            let title = format!("{title} · {} per frame", term.name());
-            frames_of_report(json, term, q.text("axis"), &title)
-                .map(|c| c.render(size))
+        |report, q: &FramesChartQuery, title| {
+            let title = format!("{title} · {} per frame", q.term.name());
+            frames_of_report(report, q.term, q.axis.as_deref(), &title)
+                .map(|c| c.render(q.size))
                 .map_err(chart_error)
         },
     )
@@ -132,9 +118,10 @@ pub async fn frames(
 
 pub async fn forecast(
     State(state): State<AppState>,
-    Path(serial): Path<String>,
+    PathSerial(serial): PathSerial,
     RawQuery(raw): RawQuery,
 ) -> Result<Response, ApiError> {
+    let query = ForecastChartQuery::parse(raw.as_deref())?;
     let key = format!("forecast.svg/{serial}?{}", raw.as_deref().unwrap_or(""));
     let generation = state.store.serial_generation(&serial);
     let cache = state.cache.clone();
@@ -144,25 +131,11 @@ pub async fn forecast(
         generation,
         chart::CONTENT_TYPE,
         || async move {
-            let serial = check_serial(&serial)?;
-            let q = Query::parse(
-                raw.as_deref(),
-                &[
-                    "axis", "coef", "model", "horizon", "holdout", "last", "width", "height",
-                ],
-            )?;
-            let size = size(&q)?;
-            let Forecasted {
-                axis,
-                term,
-                points,
-                report,
-                ..
-            } = run_forecast(&state, serial, raw.as_deref(), &SIZE_PARAMS).await?;
-            let title = format!("{serial} · axis {axis} · {} forecast", term.name());
-            let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+            let f = forecast::forecast(&state.store, &serial, &query.forecast).await?;
+            let title = format!("{serial} · axis {} · {} forecast", f.axis, f.term.name());
+            let series = f.series();
             let svg = tokio::task::spawn_blocking(move || {
-                ForecastChart::from_report(title, term, &series, &report).render(size)
+                ForecastChart::from_report(title, f.term, &series, &f.report).render(query.size)
             })
             .await
             .map_err(|_| ApiError::Internal)?;

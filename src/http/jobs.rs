@@ -7,11 +7,12 @@ use axum::{Extension, Json};
 use serde_json::{Value, json};
 
 use super::auth::Caller;
-use super::params::{PathId, Query, check_serial};
+use super::params::PathId;
 use super::problem::ApiError;
+use super::query::EndpointQuery;
 use super::state::AppState;
 use super::views;
-use crate::storage::{JobFilter, JobStatus};
+use crate::storage::JobFilter;
 
 pub async fn get(
     State(state): State<AppState>,
@@ -35,34 +36,9 @@ pub async fn list(
     State(state): State<AppState>,
     RawQuery(raw): RawQuery,
 ) -> Result<Json<Value>, ApiError> {
-    let q = Query::parse(raw.as_deref(), &["status", "serial", "limit", "cursor"])?;
-    let status = q
-        .text("status")
-        .map(|s| {
-            JobStatus::parse(s).ok_or_else(|| {
-                ApiError::param(
-                    "status",
-                    "must be queued, running, succeeded, failed or canceled",
-                )
-            })
-        })
-        .transpose()?;
-    let serial = q
-        .text("serial")
-        .map(check_serial)
-        .transpose()?
-        .map(str::to_string);
-    let limit = q.integer("limit", 1, 1000)?.unwrap_or(100);
-    let before_id = q.integer("cursor", 1, i64::MAX)?;
-    let jobs = state
-        .store
-        .jobs(&JobFilter {
-            status,
-            serial,
-            before_id,
-            limit,
-        })
-        .await?;
+    let filter = JobFilter::parse(raw.as_deref())?;
+    let limit = filter.limit;
+    let jobs = state.store.jobs(&filter).await?;
     let next_cursor = if jobs.len() as i64 == limit {
         jobs.last().map(|j| j.id)
     } else {

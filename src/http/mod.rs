@@ -1,6 +1,7 @@
 //! The HTTP API (v1, JSON): routes, middleware and the mapping of errors to
-//! RFC 9457 problems. Handlers are thin: they parse parameters, call the
-//! store or the pure library, and shape JSON.
+//! RFC 9457 problems. Handlers are thin: they parse their typed query
+//! ([`query`]), call a use case of [`crate::service`] or the store, and
+//! shape JSON. No handler imports another, and none imports the worker.
 
 mod auth;
 mod batches;
@@ -17,6 +18,8 @@ mod negotiate;
 pub mod ops;
 pub mod params;
 pub mod problem;
+mod query;
+mod routes;
 mod runs;
 pub mod state;
 mod uploads;
@@ -26,43 +29,14 @@ use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
 use axum::http::{HeaderName, StatusCode};
 use axum::response::Response;
-use axum::routing::{get, post};
 use tower_http::decompression::RequestDecompressionLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::{RequestBodyTimeoutLayer, TimeoutLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
 pub use auth::{AuthPolicy, Caller};
+pub use routes::{Access, BodyKind, Endpoint, route_table};
 pub use state::{AppState, Limits};
-
-/// Every route as (method, OpenAPI path); `openapi.yaml` must list exactly
-/// these (a test checks it).
-pub const ROUTES: &[(&str, &str)] = &[
-    ("GET", "/"),
-    ("GET", "/dashboard/app.js"),
-    ("GET", "/dashboard/app.css"),
-    ("GET", "/healthz"),
-    ("GET", "/readyz"),
-    ("GET", "/metrics"),
-    ("GET", "/openapi.yaml"),
-    ("GET", "/v1/gyros"),
-    ("GET", "/v1/gyros/{serial}"),
-    ("POST", "/v1/gyros/{serial}/runs"),
-    ("GET", "/v1/gyros/{serial}/coefficients"),
-    ("GET", "/v1/gyros/{serial}/forecast"),
-    ("GET", "/v1/gyros/{serial}/forecast.svg"),
-    ("POST", "/v1/gyros/{serial}/reanalyze"),
-    ("GET", "/v1/runs/{id}"),
-    ("DELETE", "/v1/runs/{id}"),
-    ("GET", "/v1/runs/{id}/analysis"),
-    ("GET", "/v1/runs/{id}/allan.svg"),
-    ("GET", "/v1/runs/{id}/frames.svg"),
-    ("GET", "/v1/jobs"),
-    ("GET", "/v1/jobs/{id}"),
-    ("POST", "/v1/jobs/{id}/cancel"),
-    ("GET", "/v1/batches/{id}"),
-    ("GET", "/v1/fleet"),
-];
 
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
@@ -72,8 +46,14 @@ pub fn router(state: AppState) -> Router {
     // Uploads stream large bodies: they get a long overall deadline and a
     // short one between body chunks (a stalled client); everything else
     // gets the short request deadline.
-    let uploads = Router::new()
-        .route("/v1/gyros/{serial}/runs", post(uploads::upload))
+    let (mut small, mut uploads) = (Router::new(), Router::new());
+    for e in routes::route_table() {
+        match e.body {
+            routes::BodyKind::Small => small = small.route(e.path, e.handler),
+            routes::BodyKind::Upload => uploads = uploads.route(e.path, e.handler),
+        }
+    }
+    let uploads = uploads
         .route_layer(axum::middleware::from_fn_with_state(
             state.clone(),
             callback_guard::check_callback_url,
@@ -84,29 +64,7 @@ pub fn router(state: AppState) -> Router {
             StatusCode::REQUEST_TIMEOUT,
             limits.upload_timeout,
         ));
-    Router::new()
-        .route("/", get(dashboard::index))
-        .route("/dashboard/app.js", get(dashboard::app_js))
-        .route("/dashboard/app.css", get(dashboard::app_css))
-        .route("/healthz", get(ops::healthz))
-        .route("/readyz", get(ops::readyz))
-        .route("/metrics", get(ops::metrics))
-        .route("/openapi.yaml", get(ops::openapi))
-        .route("/v1/gyros", get(gyros::list))
-        .route("/v1/gyros/{serial}", get(gyros::get))
-        .route("/v1/gyros/{serial}/coefficients", get(gyros::coefficients))
-        .route("/v1/gyros/{serial}/forecast", get(gyros::forecast))
-        .route("/v1/gyros/{serial}/forecast.svg", get(charts::forecast))
-        .route("/v1/gyros/{serial}/reanalyze", post(gyros::reanalyze))
-        .route("/v1/runs/{id}", get(runs::get).delete(runs::delete))
-        .route("/v1/runs/{id}/analysis", get(runs::analysis))
-        .route("/v1/runs/{id}/allan.svg", get(charts::allan))
-        .route("/v1/runs/{id}/frames.svg", get(charts::frames))
-        .route("/v1/jobs", get(jobs::list))
-        .route("/v1/jobs/{id}", get(jobs::get))
-        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
-        .route("/v1/batches/{id}", get(batches::get))
-        .route("/v1/fleet", get(fleet::fleet))
+    small
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             limits.request_timeout,

@@ -11,21 +11,7 @@ use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 
 use super::problem::ApiError;
-
-/// Serials: a letter or digit, then up to 63 of letters, digits, `.`, `_`, `-`.
-pub fn check_serial(serial: &str) -> Result<&str, ApiError> {
-    let mut chars = serial.chars();
-    let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphanumeric());
-    let rest_ok = chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
-    if first_ok && rest_ok && serial.len() <= 64 {
-        Ok(serial)
-    } else {
-        Err(ApiError::param(
-            "serial",
-            "must match ^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$",
-        ))
-    }
-}
+use crate::serial::Serial;
 
 /// A numeric id from the path.
 pub fn parse_id(name: &str, text: &str) -> Result<i64, ApiError> {
@@ -50,6 +36,20 @@ impl<S: Send + Sync> FromRequestParts<S> for PathId {
             .map_err(|e| ApiError::param("id", e.body_text()))?;
         Query::parse(parts.uri.query(), &[])?;
         Ok(PathId(parse_id("id", &text)?))
+    }
+}
+
+/// The `{serial}` of a gyro route, checked.
+pub struct PathSerial(pub Serial);
+
+impl<S: Send + Sync> FromRequestParts<S> for PathSerial {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        let Path(text) = Path::<String>::from_request_parts(parts, state)
+            .await
+            .map_err(|e| ApiError::param("serial", e.body_text()))?;
+        Ok(PathSerial(text.parse()?))
     }
 }
 
@@ -139,20 +139,6 @@ impl Query {
         }
     }
 
-    /// `coef`: one of Q, N, B, K, R (default N).
-    pub fn term(&self) -> Result<crate::fit::Term, ApiError> {
-        Ok(self
-            .parsed::<crate::fit::Term>("coef", "one of Q, N, B, K, R")?
-            .unwrap_or(crate::fit::Term::N))
-    }
-
-    /// `model`: classic or improved (default classic).
-    pub fn model(&self) -> Result<crate::grey::Model, ApiError> {
-        Ok(self
-            .parsed::<crate::grey::Model>("model", "classic or improved")?
-            .unwrap_or(crate::grey::Model::Classic))
-    }
-
     /// An RFC 3339 time, as microseconds since the epoch.
     pub fn time_us(&self, name: &str) -> Result<Option<i64>, ApiError> {
         self.text(name)
@@ -230,7 +216,7 @@ mod tests {
     #[test]
     fn serials() {
         for ok in ["GYRO-1", "a", "SN.2024_07-x", &"a".repeat(64)] {
-            assert!(check_serial(ok).is_ok(), "{ok}");
+            assert!(ok.parse::<Serial>().is_ok(), "{ok}");
         }
         for bad in [
             "",
@@ -243,7 +229,11 @@ mod tests {
             &"a".repeat(65),
             "../etc",
         ] {
-            assert!(check_serial(bad).is_err(), "{bad}");
+            let e: ApiError = bad.parse::<Serial>().unwrap_err().into();
+            assert!(
+                matches!(&e, ApiError::BadParameter { name, .. } if name == "serial"),
+                "{bad}"
+            );
         }
     }
 

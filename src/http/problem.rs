@@ -8,7 +8,10 @@ use axum::response::{IntoResponse, Response};
 use serde_json::json;
 
 use crate::analysis::AnalysisError;
+use crate::grey::{GreyError, RequestError};
 use crate::recording::RecordingError;
+use crate::serial::BadSerial;
+use crate::service::ServiceError;
 use crate::storage::StoreError;
 
 pub const PROBLEM_JSON: &str = "application/problem+json";
@@ -34,12 +37,13 @@ pub enum ApiError {
         detail: String,
         retry_after_s: u64,
     },
-    /// The disk is full.
-    InsufficientStorage,
     Unauthorized(String),
     Forbidden(String),
     /// The request took too long, or its body stalled.
     RequestTimeout(String),
+    /// The database failed: 507 when its disk is full, 503 while it cannot
+    /// be written, else 500. Logged when answered, never shown.
+    Storage(StoreError),
     Internal,
 }
 
@@ -87,12 +91,6 @@ impl ApiError {
                 "Service unavailable",
                 detail.clone(),
             ),
-            ApiError::InsufficientStorage => (
-                StatusCode::INSUFFICIENT_STORAGE,
-                "insufficient-storage",
-                "Insufficient storage",
-                "the server's disk is full; nothing was stored".to_string(),
-            ),
             ApiError::Unauthorized(d) => (
                 StatusCode::UNAUTHORIZED,
                 "unauthorized",
@@ -106,7 +104,19 @@ impl ApiError {
                 "Request timeout",
                 d.clone(),
             ),
-            ApiError::Internal => (
+            ApiError::Storage(e) if e.is_disk_full() => (
+                StatusCode::INSUFFICIENT_STORAGE,
+                "insufficient-storage",
+                "Insufficient storage",
+                "the server's disk is full; nothing was stored".to_string(),
+            ),
+            ApiError::Storage(e) if e.is_storage_unavailable() => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "unavailable",
+                "Service unavailable",
+                "the database cannot be written right now; nothing was stored".to_string(),
+            ),
+            ApiError::Storage(_) | ApiError::Internal => (
                 StatusCode::INTERNAL_SERVER_ERROR,
                 "internal",
                 "Internal error",
@@ -191,6 +201,13 @@ impl IntoResponse for ApiError {
                 resp.headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(*retry_after_s));
             }
+            ApiError::Storage(e) => {
+                tracing::error!(error = %e, "storage error");
+                if status == StatusCode::SERVICE_UNAVAILABLE {
+                    resp.headers_mut()
+                        .insert(header::RETRY_AFTER, HeaderValue::from(30u64));
+                }
+            }
             ApiError::Unauthorized(_) => {
                 resp.headers_mut().insert(
                     header::WWW_AUTHENTICATE,
@@ -205,19 +222,13 @@ impl IntoResponse for ApiError {
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
-        tracing::error!(error = %e, "storage error");
-        if let StoreError::Database(sqlx::Error::Database(db)) = &e
-            && db.message().to_ascii_lowercase().contains("full")
-        {
-            return ApiError::InsufficientStorage;
-        }
-        if e.is_storage_unavailable() {
-            return ApiError::Unavailable {
-                detail: "the database cannot be written right now; nothing was stored".into(),
-                retry_after_s: 30,
-            };
-        }
-        ApiError::Internal
+        ApiError::Storage(e)
+    }
+}
+
+impl From<BadSerial> for ApiError {
+    fn from(e: BadSerial) -> Self {
+        ApiError::param("serial", e.to_string())
     }
 }
 
@@ -238,24 +249,47 @@ impl From<RecordingError> for ApiError {
     }
 }
 
-impl From<crate::grey::GreyError> for ApiError {
-    /// Errors of the request's own parameters are 400s naming them; errors
-    /// of the stored series are 422s.
-    fn from(e: crate::grey::GreyError) -> Self {
-        use crate::grey::GreyError as G;
-        let text = e.to_string();
-        let without = |name: &str| {
-            text.strip_prefix(&format!("{name}: "))
-                .unwrap_or(&text)
-                .to_string()
-        };
+impl From<GreyError> for ApiError {
+    /// Errors of the request's own parameters are 400s naming them (a
+    /// holdout longer than the series, a 422, depends on the data too);
+    /// errors of the stored series are 422s.
+    fn from(e: GreyError) -> Self {
         match &e {
-            G::HoldoutTooLarge { .. } => {
-                ApiError::BadData(format!("parameter holdout: {}", without("holdout")))
+            GreyError::Request(r @ RequestError::HoldoutTooLarge { .. }) => {
+                ApiError::BadData(format!("parameter {}: {r}", r.parameter()))
             }
-            G::HoldoutOfOne => ApiError::param("holdout", without("holdout")),
-            G::HorizonTooLarge { .. } => ApiError::param("horizon", without("horizon")),
-            _ => ApiError::BadData(format!("the coefficient series cannot be forecast: {text}")),
+            GreyError::Request(r) => ApiError::param(r.parameter(), r.to_string()),
+            _ => ApiError::BadData(format!("the coefficient series cannot be forecast: {e}")),
+        }
+    }
+}
+
+impl From<ServiceError> for ApiError {
+    fn from(e: ServiceError) -> Self {
+        match e {
+            ServiceError::Store(s) => s.into(),
+            ServiceError::UnknownGyro { .. }
+            | ServiceError::UnknownAxis { .. }
+            | ServiceError::NoFrames { .. }
+            | ServiceError::NoRuns { .. } => ApiError::NotFound(e.to_string()),
+            ServiceError::Forecast(g) => g.into(),
+            ServiceError::RunFrames { run_id, source } => match source {
+                AnalysisError::BadParameter { name, message } => {
+                    ApiError::BadData(format!("parameter {name}: run {run_id}: {message}"))
+                }
+                AnalysisError::TooManyFrames(t) => {
+                    ApiError::param(t.name, format!("run {run_id}: {t}"))
+                }
+                AnalysisError::StepBelowSample(s) => {
+                    ApiError::param("step_s", format!("run {run_id}: {s}"))
+                }
+                other => ApiError::BadData(format!("parameter frame_s: run {run_id}: {other}")),
+            },
+            ServiceError::Frames(a) => a.into(),
+            ServiceError::Recording(r) => r.into(),
+            ServiceError::EmptyBody => ApiError::BadData(e.to_string()),
+            ServiceError::QueueFull(q) => q.into(),
+            ServiceError::TaskFailed => ApiError::Internal,
         }
     }
 }

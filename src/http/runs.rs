@@ -12,7 +12,7 @@ use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
 use crate::export::csv;
-use crate::worker::refresh_forecasts;
+use crate::service::forecast::refresh_forecasts;
 
 pub async fn get(
     State(state): State<AppState>,

@@ -10,6 +10,7 @@ use super::auth::AuthPolicy;
 use super::cache::ResponseCache;
 use super::edge::EdgePolicy;
 use crate::metrics::Metrics;
+use crate::service::QueueLimits;
 use crate::storage::Store;
 use crate::webhook::WebhookPolicy;
 
@@ -30,6 +31,16 @@ pub struct Limits {
     pub body_idle_timeout: std::time::Duration,
     /// Where LIMS webhooks may go: a `callback_url` it refuses is a 400.
     pub webhook_policy: Arc<WebhookPolicy>,
+}
+
+impl Limits {
+    /// What the queue may take from one request.
+    pub fn queue(&self) -> QueueLimits {
+        QueueLimits {
+            max_attempts: self.max_attempts,
+            max_queue: self.max_queue,
+        }
+    }
 }
 
 #[derive(Clone)]

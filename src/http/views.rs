@@ -3,7 +3,28 @@
 use serde_json::{Value, json};
 
 use super::params::rfc3339;
+use super::problem::ApiError;
+use crate::fit::Term;
 use crate::storage::{CallbackRecord, JobRecord, RunRecord};
+
+pub const JSON: &str = "application/json";
+
+/// A JSON answer's bytes, for the answer cache.
+pub fn json_bytes(v: &Value) -> Result<bytes::Bytes, ApiError> {
+    serde_json::to_vec(v)
+        .map(bytes::Bytes::from)
+        .map_err(|_| ApiError::Internal)
+}
+
+/// The unit of each coefficient, by name.
+pub fn term_units() -> Value {
+    Value::Object(
+        Term::ALL
+            .iter()
+            .map(|t| (t.name().to_string(), json!(t.unit())))
+            .collect(),
+    )
+}
 
 pub fn job(j: &JobRecord) -> Value {
     json!({

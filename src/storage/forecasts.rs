@@ -17,7 +17,7 @@ pub struct StoredForecast {
     pub model: String,
     /// The latest measured value of the series.
     pub latest: f64,
-    /// The forecast `DEFAULT_HORIZON` steps ahead.
+    /// The forecast `grey::DEFAULT_HORIZON` steps ahead.
     pub at_horizon: Option<f64>,
     /// Development coefficient of the GM(1,1) (negative: growing).
     pub a: Option<f64>,

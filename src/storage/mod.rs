@@ -49,6 +49,18 @@ pub enum StoreError {
 }
 
 impl StoreError {
+    /// True when the database's disk (or its size cap) is full.
+    pub fn is_disk_full(&self) -> bool {
+        match self {
+            StoreError::Database(sqlx::Error::Database(db)) => {
+                // SQLITE_FULL, as a code; older drivers say it only in text.
+                db.code().as_deref() == Some("13")
+                    || db.message().to_ascii_lowercase().contains("full")
+            }
+            _ => false,
+        }
+    }
+
     /// True when the disk is full or the database cannot be written: the
     /// caller should answer 503/507 and keep nothing half-done.
     pub fn is_storage_unavailable(&self) -> bool {

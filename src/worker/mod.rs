@@ -9,5 +9,5 @@ mod results;
 mod runner;
 
 pub use deliveries::{DeliveryConfig, DeliveryError, PolicyResolver, Senders, run_deliveries};
-pub use results::{CACHED_HORIZON, DEFAULT_HORIZON, forecasts_for, frame_rows};
-pub use runner::{WorkerConfig, refresh_forecasts, run_workers};
+pub use results::frame_rows;
+pub use runner::{WorkerConfig, run_workers};

@@ -7,12 +7,12 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::{Notify, watch};
 
-use super::results::{forecasts_for, frame_rows};
+use super::results::frame_rows;
 use crate::analysis;
-use crate::fit::Term;
 use crate::job::{JobError, JobErrorKind};
 use crate::metrics::Metrics;
 use crate::recording::Recording;
+use crate::service::forecast::refresh_forecasts;
 use crate::storage::{ClaimedJob, Store, StoreError, decode_samples, now_us};
 
 /// How the workers run.
@@ -295,23 +295,4 @@ impl Failure {
             other => Failure::Transient(other),
         }
     }
-}
-
-/// Recomputes and caches every forecast of a serial: each axis, each
-/// coefficient, both models.
-pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreError> {
-    let mut all = Vec::new();
-    for axis in store.axes_of(serial).await? {
-        for term in Term::ALL {
-            let points = store.history(serial, &axis, term, None, None).await?;
-            let serial = serial.to_string();
-            let axis = axis.clone();
-            let forecasts =
-                tokio::task::spawn_blocking(move || forecasts_for(&serial, &axis, term, &points))
-                    .await
-                    .unwrap_or_default();
-            all.extend(forecasts);
-        }
-    }
-    store.replace_forecasts(serial, &all).await
 }

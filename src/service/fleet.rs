@@ -1,0 +1,143 @@
+//! The fleet question, "which gyros exceed spec within H frames?",
+//! answered from the forecast cache: one row per gyro and axis, ranked by
+//! risk. First come the gyros whose forecast crosses the threshold
+//! soonest, then those whose forecast rises most relative to the limit
+//! (or, without a threshold, to their latest value).
+
+use std::cmp::Ordering;
+
+use crate::fit::Term;
+use crate::grey::{DEFAULT_HORIZON, Model};
+use crate::storage::{FleetRow, Store};
+
+use super::ServiceError;
+
+/// What a fleet request asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetQuery {
+    pub term: Term,
+    pub model: Model,
+    /// Only this axis of every gyro.
+    pub axis: Option<String>,
+    /// Steps ahead, 1 to [`super::forecast::CACHED_HORIZON`].
+    pub horizon: usize,
+    /// The spec limit, in the coefficient's unit.
+    pub threshold: Option<f64>,
+}
+
+impl Default for FleetQuery {
+    fn default() -> Self {
+        FleetQuery {
+            term: Term::N,
+            model: Model::Classic,
+            axis: None,
+            horizon: DEFAULT_HORIZON,
+            threshold: None,
+        }
+    }
+}
+
+/// One gyro axis of the ranking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranked {
+    pub row: FleetRow,
+    /// The forecast `horizon` steps ahead.
+    pub at_horizon: f64,
+    /// The first step (1-based) whose forecast reaches the threshold.
+    pub first_crossing: Option<usize>,
+    /// The forecast at the horizon over the threshold (or the latest value).
+    pub risk: f64,
+}
+
+impl Ranked {
+    fn new(row: FleetRow, horizon: usize, threshold: Option<f64>) -> Option<Self> {
+        let at_horizon = *row.path.get(horizon.checked_sub(1)?)?;
+        let first_crossing =
+            threshold.and_then(|t| row.path.iter().position(|v| *v >= t).map(|i| i + 1));
+        let reference = threshold.unwrap_or(row.latest);
+        let risk = if reference.abs() > 0.0 {
+            at_horizon / reference
+        } else {
+            0.0
+        };
+        Some(Ranked {
+            row,
+            at_horizon,
+            first_crossing,
+            risk,
+        })
+    }
+
+    fn riskier_first(a: &Ranked, b: &Ranked) -> Ordering {
+        let crossing = |r: &Ranked| r.first_crossing.unwrap_or(usize::MAX);
+        crossing(a)
+            .cmp(&crossing(b))
+            .then_with(|| b.risk.total_cmp(&a.risk))
+            .then_with(|| a.row.serial.cmp(&b.row.serial))
+    }
+}
+
+/// Ranks cached forecasts, riskiest first. Rows whose cached path is
+/// shorter than the horizon are left out.
+pub fn rank(rows: Vec<FleetRow>, horizon: usize, threshold: Option<f64>) -> Vec<Ranked> {
+    let mut ranked: Vec<Ranked> = rows
+        .into_iter()
+        .filter_map(|r| Ranked::new(r, horizon, threshold))
+        .collect();
+    ranked.sort_by(Ranked::riskier_first);
+    ranked
+}
+
+/// The ranking `q` asks for.
+pub async fn fleet(store: &Store, q: &FleetQuery) -> Result<Vec<Ranked>, ServiceError> {
+    let rows = store
+        .fleet(q.term.name(), &q.model.to_string(), q.axis.as_deref())
+        .await?;
+    Ok(rank(rows, q.horizon, q.threshold))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(serial: &str, latest: f64, path: Vec<f64>) -> FleetRow {
+        FleetRow {
+            serial: serial.into(),
+            axis: "x".into(),
+            coefficient: "N".into(),
+            model: "classic".into(),
+            latest,
+            at_horizon: None,
+            a: None,
+            grade: None,
+            horizon: path.len() as i64,
+            path,
+        }
+    }
+
+    #[test]
+    fn the_soonest_crossing_ranks_first_then_the_largest_rise() {
+        let rows = vec![
+            row("slow", 1.0, vec![1.0, 1.1, 1.2]),
+            row("fast", 1.0, vec![1.0, 2.0, 3.0]),
+            row("flat", 1.0, vec![1.0, 1.0, 1.0]),
+            row("soon", 1.0, vec![1.6, 1.6, 1.6]),
+        ];
+        let r = rank(rows.clone(), 3, Some(1.5));
+        let order: Vec<&str> = r.iter().map(|x| x.row.serial.as_str()).collect();
+        assert_eq!(order, ["soon", "fast", "slow", "flat"]);
+        assert_eq!(r[0].first_crossing, Some(1));
+        assert_eq!(r[1].first_crossing, Some(2));
+        assert_eq!(r[2].first_crossing, None);
+        assert_eq!(r[1].risk, 2.0);
+        // Without a threshold the rise is measured against the latest value.
+        let r = rank(rows, 2, None);
+        assert_eq!(r[0].row.serial, "fast");
+        assert_eq!(r[0].at_horizon, 2.0);
+    }
+
+    #[test]
+    fn short_cached_paths_are_left_out() {
+        assert!(rank(vec![row("a", 1.0, vec![1.0])], 2, None).is_empty());
+    }
+}

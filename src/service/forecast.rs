@@ -1,0 +1,271 @@
+//! Forecasts of a gyro's coefficient history: on demand (with holdout,
+//! a trimmed history and the times of the forecast steps), and the cache
+//! of both models' forecasts per axis and coefficient that every finished
+//! job, deletion and reanalysis refreshes for the fleet view.
+
+use crate::fit::Term;
+use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, Model};
+use crate::serial::Serial;
+use crate::storage::{FramePoint, Store, StoreError, StoredForecast};
+
+use super::ServiceError;
+
+/// Steps ahead every cached forecast holds; the fleet view reads any
+/// horizon up to this from the cache.
+pub const CACHED_HORIZON: usize = 120;
+
+/// What a forecast request asks for; `None` fields take their defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForecastQuery {
+    /// The axis (default: the gyro's first).
+    pub axis: Option<String>,
+    pub term: Term,
+    pub model: Model,
+    /// Steps forecast past the training part (default [`DEFAULT_HORIZON`]).
+    pub horizon: usize,
+    /// Last values held out for validation.
+    pub holdout: usize,
+    /// Forecast from the last this many values only.
+    pub last: Option<usize>,
+}
+
+impl Default for ForecastQuery {
+    fn default() -> Self {
+        ForecastQuery {
+            axis: None,
+            term: Term::N,
+            model: Model::Classic,
+            horizon: DEFAULT_HORIZON,
+            holdout: 0,
+            last: None,
+        }
+    }
+}
+
+/// A forecast with the history it was made from.
+#[derive(Debug, Clone)]
+pub struct Forecasted {
+    pub axis: String,
+    pub term: Term,
+    pub horizon: usize,
+    pub holdout: usize,
+    pub points: Vec<FramePoint>,
+    pub report: ForecastReport,
+}
+
+impl Forecasted {
+    /// The typical time between consecutive training points, µs: the
+    /// median step, or `None` with fewer than two distinct times.
+    pub fn step_us(&self) -> Option<i64> {
+        frame_spacing_us(self.training())
+    }
+
+    /// The times of the forecast steps, µs: one step apart after the last
+    /// training point.
+    pub fn forecast_times_us(&self) -> Vec<i64> {
+        match (self.training().last(), self.step_us()) {
+            (Some(last), Some(step)) => (1..=self.horizon as i64)
+                .map(|k| last.t_us + k * step)
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    fn training(&self) -> &[FramePoint] {
+        let train = self.points.len() - self.holdout.min(self.points.len());
+        &self.points[..train]
+    }
+
+    /// The history's values.
+    pub fn series(&self) -> Vec<f64> {
+        self.points.iter().map(|p| p.value).collect()
+    }
+}
+
+/// The axis a request is about: the one asked for, or the gyro's first.
+pub async fn resolve_axis(
+    store: &Store,
+    serial: &Serial,
+    axis: Option<&str>,
+) -> Result<String, ServiceError> {
+    let axes = store
+        .gyro_axes(serial)
+        .await?
+        .ok_or_else(|| ServiceError::UnknownGyro {
+            serial: serial.to_string(),
+        })?;
+    match axis {
+        Some(a) if axes.iter().any(|x| x == a) => Ok(a.to_string()),
+        Some(a) => Err(ServiceError::UnknownAxis {
+            serial: serial.to_string(),
+            axis: a.to_string(),
+            available: axes.join(", "),
+        }),
+        None => axes
+            .into_iter()
+            .next()
+            .ok_or_else(|| ServiceError::NoFrames {
+                serial: serial.to_string(),
+            }),
+    }
+}
+
+/// Reads the history `q` names and forecasts it off the async threads.
+pub async fn forecast(
+    store: &Store,
+    serial: &Serial,
+    q: &ForecastQuery,
+) -> Result<Forecasted, ServiceError> {
+    let axis = resolve_axis(store, serial, q.axis.as_deref()).await?;
+    let mut points = store.history(serial, &axis, q.term, None, None).await?;
+    if let Some(last) = q.last {
+        let keep = last.min(points.len());
+        points.drain(..points.len() - keep);
+    }
+    let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+    let request = ForecastRequest {
+        model: q.model,
+        horizon: q.horizon,
+        holdout: q.holdout,
+        ..ForecastRequest::default()
+    };
+    let report = tokio::task::spawn_blocking(move || grey::forecast(&series, &request))
+        .await
+        .map_err(|_| ServiceError::TaskFailed)??;
+    Ok(Forecasted {
+        axis,
+        term: q.term,
+        horizon: q.horizon,
+        holdout: q.holdout,
+        points,
+        report,
+    })
+}
+
+/// The typical time between consecutive points: the median step.
+fn frame_spacing_us(points: &[FramePoint]) -> Option<i64> {
+    let mut steps: Vec<i64> = points
+        .windows(2)
+        .map(|w| w[1].t_us - w[0].t_us)
+        .filter(|d| *d > 0)
+        .collect();
+    if steps.is_empty() {
+        return None;
+    }
+    let mid = steps.len() / 2;
+    Some(*steps.select_nth_unstable(mid).1)
+}
+
+/// Forecasts of one history with both models, for the cache. A history
+/// the grey model cannot take (fewer than 4 points, non-finite) gives none.
+pub fn forecasts_for(
+    serial: &str,
+    axis: &str,
+    term: Term,
+    points: &[FramePoint],
+) -> Vec<StoredForecast> {
+    let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+    let Some(&latest) = series.last() else {
+        return Vec::new();
+    };
+    [Model::Classic, Model::Improved]
+        .into_iter()
+        .filter_map(|model| {
+            let request = ForecastRequest {
+                model,
+                horizon: CACHED_HORIZON,
+                holdout: 0,
+                ..ForecastRequest::default()
+            };
+            let report = grey::forecast(&series, &request).ok()?;
+            Some(StoredForecast {
+                serial: serial.to_string(),
+                axis: axis.to_string(),
+                coefficient: term.name().to_string(),
+                model: model.to_string(),
+                latest,
+                at_horizon: report.forecast.get(DEFAULT_HORIZON - 1).copied(),
+                a: Some(report.a),
+                grade: Some(i64::from(report.accuracy.grade)),
+                horizon: CACHED_HORIZON as i64,
+                path: report.forecast,
+            })
+        })
+        .collect()
+}
+
+/// Recomputes and caches every forecast of a serial: each axis, each
+/// coefficient, both models.
+pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreError> {
+    let mut all = Vec::new();
+    for axis in store.axes_of(serial).await? {
+        for term in Term::ALL {
+            let points = store.history(serial, &axis, term, None, None).await?;
+            let serial = serial.to_string();
+            let axis = axis.clone();
+            let forecasts =
+                tokio::task::spawn_blocking(move || forecasts_for(&serial, &axis, term, &points))
+                    .await
+                    .unwrap_or_default();
+            all.extend(forecasts);
+        }
+    }
+    store.replace_forecasts(serial, &all).await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(t_us: i64, value: f64) -> FramePoint {
+        FramePoint {
+            t_us,
+            value,
+            run_id: 1,
+            frame: 0,
+        }
+    }
+
+    #[test]
+    fn forecast_steps_follow_the_median_spacing_of_the_training_part() {
+        let points: Vec<FramePoint> = [0, 20, 40, 100, 120, 140, 1000]
+            .iter()
+            .map(|&s| point(s * 1_000_000, 1.0))
+            .collect();
+        let report = grey::forecast(
+            &[1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6],
+            &ForecastRequest {
+                horizon: 2,
+                holdout: 2,
+                ..ForecastRequest::default()
+            },
+        )
+        .unwrap();
+        let f = Forecasted {
+            axis: "x".into(),
+            term: Term::N,
+            horizon: 2,
+            holdout: 2,
+            points,
+            report,
+        };
+        // Training: 0, 20, 40, 100, 120 s; steps 20, 20, 60, 20 -> 20 s.
+        assert_eq!(f.step_us(), Some(20_000_000));
+        assert_eq!(f.forecast_times_us(), [140_000_000, 160_000_000]);
+    }
+
+    #[test]
+    fn cached_forecasts_hold_both_models_and_the_default_horizon_value() {
+        let points: Vec<FramePoint> = (0..12)
+            .map(|i| point(i * 20_000_000, 1.0 + 0.01 * i as f64))
+            .collect();
+        let f = forecasts_for("SN-1", "x", Term::N, &points);
+        assert_eq!(f.len(), 2);
+        for c in &f {
+            assert_eq!(c.path.len(), CACHED_HORIZON);
+            assert_eq!(c.at_horizon, Some(c.path[DEFAULT_HORIZON - 1]));
+            assert_eq!(c.latest, points[11].value);
+        }
+        assert!(forecasts_for("SN-1", "x", Term::N, &points[..2]).is_empty());
+    }
+}

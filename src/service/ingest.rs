@@ -1,0 +1,306 @@
+//! Ingest: a recording's validated upload spec, its parsing and hashing
+//! off the async threads, deduplication, the chaining of a batch's parts in
+//! time, and storing runs with their jobs. The HTTP layer streams bodies
+//! into [`parse`]; nothing is stored before a recording is complete and
+//! valid.
+
+use bytes::Bytes;
+use sha2::{Digest, Sha256};
+use tokio::sync::mpsc;
+
+use crate::analysis;
+use crate::job::JobParams;
+use crate::recording::{Format, InputKind, Parser, Recording, RecordingOptions, Unit};
+use crate::serial::Serial;
+use crate::storage::{NewRun, Store, UploadOutcome, encode_samples};
+
+use super::{QueueLimits, ServiceError};
+
+/// Everything an upload says about its recording, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UploadSpec {
+    pub sample_rate_hz: f64,
+    pub kind: InputKind,
+    pub unit: Unit,
+    /// The body's layout when the client named it.
+    pub format: Option<Format>,
+    pub axes: usize,
+    pub scale: f64,
+    pub frame_s: f64,
+    pub started_us: i64,
+    pub label: Option<String>,
+    /// LIMS webhook: where the job's result is POSTed when it ends.
+    pub callback_url: Option<String>,
+}
+
+impl UploadSpec {
+    /// The parameters of the upload's analysis job.
+    pub fn job_params(&self) -> JobParams {
+        JobParams::frames_of(self.frame_s)
+    }
+
+    /// The canonical text of the parameters that change what is stored,
+    /// hashed together with the body for deduplication.
+    fn canonical(&self, format: Format) -> String {
+        format!(
+            "sample_rate_hz={};input={};unit={};format={};axes={};scale={};frame_s={}",
+            self.sample_rate_hz, self.kind, self.unit, format, self.axes, self.scale, self.frame_s
+        )
+    }
+}
+
+/// A validated recording, parsed and hashed.
+#[derive(Debug)]
+pub struct Parsed {
+    pub rec: Recording,
+    /// SHA-256 of the body and the canonical parameters: equal uploads of
+    /// a serial are stored once.
+    pub sha256: String,
+    pub body_bytes: u64,
+}
+
+impl Parsed {
+    /// The run to store, starting at `started_us`.
+    pub fn into_new_run(
+        self,
+        serial: &Serial,
+        spec: &UploadSpec,
+        format: Format,
+        started_us: i64,
+        idempotency_key: Option<String>,
+    ) -> NewRun {
+        NewRun {
+            serial: serial.to_string(),
+            sha256: self.sha256,
+            idempotency_key,
+            label: spec.label.clone(),
+            sample_rate_hz: spec.sample_rate_hz,
+            n_samples: self.rec.n_samples() as i64,
+            axes: self.rec.axes.iter().map(|a| a.name.clone()).collect(),
+            input_kind: spec.kind,
+            unit: spec.unit,
+            format,
+            scale: spec.scale,
+            signal: self.rec.signal,
+            samples: encode_samples(&self.rec.axes),
+            body_bytes: self.body_bytes as i64,
+            started_us,
+            callback_url: spec.callback_url.clone(),
+        }
+    }
+}
+
+/// The parts of a batch follow each other in time: part k starts where
+/// part k-1 ended, from the batch's start, so their frames never share
+/// times.
+#[derive(Debug, Clone, Copy)]
+pub struct PartClock {
+    next_us: i64,
+}
+
+impl PartClock {
+    pub fn starting_at(started_us: i64) -> Self {
+        PartClock {
+            next_us: started_us,
+        }
+    }
+
+    /// The start of the next part, which lasts `rec`'s duration.
+    pub fn place(&mut self, rec: &Recording) -> i64 {
+        let start = self.next_us;
+        self.next_us += (rec.duration_s() * 1e6).round() as i64;
+        start
+    }
+}
+
+/// The idempotency key of part `index` (1-based) of a batch: `KEY#index`.
+pub fn part_key(key: Option<&str>, index: usize) -> Option<String> {
+    key.map(|k| format!("{k}#{index}"))
+}
+
+/// Parses the chunks of one recording as they arrive, on a blocking thread
+/// (parsing is CPU work), hashing them as they pass; then validates the
+/// whole recording and its frames. After a parse error the remaining
+/// chunks are read and dropped, so that the sender can still report a
+/// size limit, which wins.
+pub async fn parse(
+    rx: mpsc::Receiver<Bytes>,
+    spec: UploadSpec,
+    format: Format,
+) -> Result<Parsed, ServiceError> {
+    tokio::task::spawn_blocking(move || parse_blocking(rx, &spec, format))
+        .await
+        .map_err(|_| ServiceError::TaskFailed)?
+}
+
+fn parse_blocking(
+    mut rx: mpsc::Receiver<Bytes>,
+    spec: &UploadSpec,
+    format: Format,
+) -> Result<Parsed, ServiceError> {
+    let mut parser = Parser::new(format, spec.axes, spec.scale)?;
+    let mut hasher = Sha256::new();
+    let mut bytes = 0u64;
+    let mut failed = None;
+    while let Some(chunk) = rx.blocking_recv() {
+        if failed.is_some() {
+            continue;
+        }
+        bytes += chunk.len() as u64;
+        hasher.update(&chunk);
+        if let Err(e) = parser.feed(&chunk) {
+            failed = Some(e);
+        }
+    }
+    if let Some(e) = failed {
+        return Err(e.into());
+    }
+    if bytes == 0 {
+        return Err(ServiceError::EmptyBody);
+    }
+    let table = parser.finish()?;
+    let rec = Recording::from_table(
+        table,
+        &RecordingOptions {
+            sample_rate_hz: spec.sample_rate_hz,
+            kind: spec.kind,
+            unit: spec.unit,
+            min_samples: 0,
+        },
+    )?;
+    analysis::layout(
+        rec.n_samples(),
+        rec.sample_rate_hz,
+        rec.axes.len(),
+        spec.frame_s,
+        None,
+    )?;
+    hasher.update(spec.canonical(format).as_bytes());
+    let sha256 = hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok(Parsed {
+        rec,
+        sha256,
+        body_bytes: bytes,
+    })
+}
+
+/// Stores one run with its job, or finds it stored already.
+pub async fn store_run(
+    store: &Store,
+    run: &NewRun,
+    params: &JobParams,
+    limits: QueueLimits,
+) -> Result<UploadOutcome, ServiceError> {
+    Ok(store
+        .insert_upload(run, params, limits.max_attempts, limits.max_queue)
+        .await?)
+}
+
+/// Stores a batch's runs with their jobs in one transaction; returns the
+/// new batch's id (none when every part was stored before).
+pub async fn store_batch(
+    store: &Store,
+    runs: &[NewRun],
+    params: &JobParams,
+    limits: QueueLimits,
+) -> Result<(Option<i64>, Vec<UploadOutcome>), ServiceError> {
+    Ok(store
+        .insert_uploads(runs, params, limits.max_attempts, limits.max_queue, true)
+        .await?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> UploadSpec {
+        UploadSpec {
+            sample_rate_hz: 100.0,
+            kind: InputKind::Rate,
+            unit: Unit::DegPerH,
+            format: None,
+            axes: 1,
+            scale: 1.0,
+            frame_s: 1.0,
+            started_us: 0,
+            label: None,
+            callback_url: None,
+        }
+    }
+
+    async fn parse_text(spec: &UploadSpec, chunks: &[&str]) -> Result<Parsed, ServiceError> {
+        let (tx, rx) = mpsc::channel(8);
+        for c in chunks {
+            tx.send(Bytes::from(c.to_string())).await.unwrap();
+        }
+        drop(tx);
+        parse(rx, spec.clone(), Format::Csv).await
+    }
+
+    fn csv(n: usize) -> String {
+        let mut s = String::from("x\n");
+        for i in 0..n {
+            s.push_str(&format!("{}\n", (i % 7) as f64 * 0.1));
+        }
+        s
+    }
+
+    #[tokio::test]
+    async fn the_hash_covers_the_body_and_the_parameters_not_the_chunking() {
+        let body = csv(300);
+        let (a, b) = body.split_at(101);
+        let whole = parse_text(&spec(), &[&body]).await.unwrap();
+        let split = parse_text(&spec(), &[a, b]).await.unwrap();
+        assert_eq!(whole.sha256, split.sha256);
+        assert_eq!(whole.body_bytes, body.len() as u64);
+        let other = UploadSpec {
+            frame_s: 2.0,
+            ..spec()
+        };
+        assert_ne!(
+            parse_text(&other, &[&body]).await.unwrap().sha256,
+            whole.sha256
+        );
+    }
+
+    #[tokio::test]
+    async fn empty_short_and_bad_bodies_are_refused() {
+        assert!(matches!(
+            parse_text(&spec(), &[]).await,
+            Err(ServiceError::EmptyBody)
+        ));
+        assert!(matches!(
+            parse_text(&spec(), &[&csv(50)]).await,
+            Err(ServiceError::Frames(_))
+        ));
+        assert!(matches!(
+            parse_text(&spec(), &["x\n1\nnope\n"]).await,
+            Err(ServiceError::Recording(_))
+        ));
+    }
+
+    #[test]
+    fn batch_parts_follow_each_other() {
+        let rec = |n: usize| Recording {
+            sample_rate_hz: 100.0,
+            kind: InputKind::Rate,
+            unit: Unit::DegPerH,
+            signal: crate::recording::Signal::RateDph,
+            axes: vec![crate::recording::Axis {
+                name: "x".into(),
+                values: vec![0.0; n],
+            }],
+            timing: None,
+        };
+        let mut clock = PartClock::starting_at(1_000);
+        assert_eq!(clock.place(&rec(200)), 1_000);
+        assert_eq!(clock.place(&rec(50)), 2_001_000);
+        assert_eq!(clock.place(&rec(10)), 2_501_000);
+        assert_eq!(part_key(Some("k"), 2).as_deref(), Some("k#2"));
+        assert_eq!(part_key(None, 2), None);
+    }
+}
