@@ -154,6 +154,23 @@ fn median_step(x: &[f64]) -> Option<f64> {
     Some(steps[steps.len() / 2])
 }
 
+/// A forecast chart laid out in data coordinates, ready to draw.
+struct Laid {
+    n: usize,
+    n_train: usize,
+    hist: Vec<(f64, f64)>,
+    fitted: Vec<(f64, f64)>,
+    smoothed: Vec<(f64, f64)>,
+    forecast: Vec<(f64, f64)>,
+    predicted: Vec<(f64, f64)>,
+    /// The last training point's x, where the forecast starts.
+    origin: f64,
+    /// The shaded holdout band, x from and to.
+    holdout: Option<(f64, f64)>,
+    xe: (f64, f64),
+    ye: (f64, f64),
+}
+
 impl ForecastChart {
     /// The chart of `report`, a forecast of `series` (the whole series the
     /// report was computed from, holdout included) of coefficient `term`.
@@ -209,9 +226,19 @@ impl ForecastChart {
         }
     }
 
-    /// Renders the chart as a standalone SVG document.
+    /// Renders the chart as a standalone SVG document: [`Self::lay_out`]
+    /// places the points in data coordinates, [`Self::draw`] draws them.
     pub fn render(&self, size: Size) -> String {
         let size = Size::new(size.width, size.height);
+        match self.lay_out() {
+            Some(laid) => self.draw(&laid, size),
+            None => plot::no_data(size, "forecast", &self.title, "no series to draw"),
+        }
+    }
+
+    /// Every series in data coordinates, with the forecast's origin and
+    /// step, the holdout band and the extents; `None` with nothing to draw.
+    fn lay_out(&self) -> Option<Laid> {
         let lin = ScaleKind::Linear;
         let n = self.history.len();
         let n_train = self.n_train.min(n);
@@ -269,12 +296,8 @@ impl ForecastChart {
             .into_iter()
             .flat_map(|s| s.iter().filter(ok).copied())
             .collect();
-        let (Some(xe), Some(ye)) = (
-            extent(lin, all.iter().map(|p| &p.0)),
-            extent(lin, all.iter().map(|p| &p.1)),
-        ) else {
-            return plot::no_data(size, "forecast", &self.title, "no series to draw");
-        };
+        let xe = extent(lin, all.iter().map(|p| &p.0))?;
+        let ye = extent(lin, all.iter().map(|p| &p.1))?;
         // Room for the shaded holdout to reach half a step past its last point.
         let holdout = (n_train < n)
             .then(|| {
@@ -291,7 +314,37 @@ impl ForecastChart {
             Some((a, b)) => (xe.0.min(a), xe.1.max(b)),
             None => xe,
         };
+        Some(Laid {
+            n,
+            n_train,
+            hist,
+            fitted,
+            smoothed,
+            forecast,
+            predicted,
+            origin,
+            holdout,
+            xe,
+            ye,
+        })
+    }
 
+    /// Draws a laid-out chart.
+    fn draw(&self, laid: &Laid, size: Size) -> String {
+        let lin = ScaleKind::Linear;
+        let Laid {
+            n,
+            n_train,
+            ref hist,
+            ref fitted,
+            ref smoothed,
+            ref forecast,
+            ref predicted,
+            origin,
+            holdout,
+            xe,
+            ye,
+        } = *laid;
         let legend = Legend::layout(
             self.legend_entries(
                 n,
@@ -413,7 +466,7 @@ impl ForecastChart {
             if let Some(&last) = fitted.last().filter(|_| fitted.len() == n_train) {
                 path.push(last);
             }
-            path.extend(&forecast);
+            path.extend(forecast);
             svg.elem("g").attr("class", Role::Forecast.class()).open();
             polyline(
                 &mut svg,

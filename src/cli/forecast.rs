@@ -16,7 +16,7 @@ pub struct ForecastArgs {
     #[arg(long, default_value = "classic", value_parser = parse_model)]
     pub model: Model,
     /// Steps to forecast past the training part.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = crate::grey::DEFAULT_HORIZON)]
     pub horizon: usize,
     /// Train on all but the last K values and validate on them.
     #[arg(long, default_value_t = 0)]

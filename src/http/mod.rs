@@ -54,10 +54,6 @@ pub fn router(state: AppState) -> Router {
         }
     }
     let uploads = uploads
-        .route_layer(axum::middleware::from_fn_with_state(
-            state.clone(),
-            callback_guard::check_callback_url,
-        ))
         .layer(DefaultBodyLimit::disable())
         .layer(RequestBodyTimeoutLayer::new(limits.body_idle_timeout))
         .layer(TimeoutLayer::with_status_code(

@@ -16,7 +16,8 @@ use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::json;
 
-use super::body::drain;
+use super::body::{DRAIN_TIME, drain, drain_for};
+use super::callback_guard;
 use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
@@ -38,6 +39,13 @@ pub async fn upload(
             return Err(e);
         }
     };
+    if let Some(url) = &prepared.spec.callback_url
+        && let Err(why) = callback_guard::admit(&state.limits.webhook_policy, url).await
+    {
+        // Let an uploading client finish sending, so it reads the 400.
+        drain_for(body, DRAIN_TIME).await;
+        return Err(ApiError::param("callback_url", why));
+    }
     if state.store.is_read_only() {
         drain(body).await;
         return Err(ApiError::Unavailable {
