@@ -1,9 +1,12 @@
 //! Test support shared by the HTTP integration tests: a real server on
 //! port 0 with a temporary SQLite file (zero2prod's `spawn_app`), and the
-//! spawned binary for crash tests.
+//! spawned binary for crash tests. HTTP helpers on a [`TestApp`] are in
+//! [`api`], recordings to upload in [`sim`].
 #![allow(dead_code)]
 
+pub mod api;
 pub mod openapi;
+pub mod sim;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -151,6 +154,42 @@ pub fn simulate(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
         .expect("simulate runs");
     assert!(status.success(), "simulate {args:?}");
     out
+}
+
+/// `gyrocast keys ARGS --db DB` with the real binary: (success, stdout, stderr).
+pub fn keys(db: &Path, args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gyrocast"))
+        .arg("keys")
+        .args(args)
+        .arg("--db")
+        .arg(format!("sqlite://{}", db.display()))
+        .output()
+        .expect("gyrocast keys runs");
+    (
+        out.status.success(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// Makes a key of `role` in the database `db`; returns its text.
+pub fn create_key(db: &Path, role: &str, label: &str) -> String {
+    let (ok, stdout, stderr) = keys(db, &["create", "--role", role, "--label", label]);
+    assert!(ok, "keys create: {stderr}");
+    stdout.trim().to_string()
+}
+
+/// `PRAGMA integrity_check` of the database file `db` ("ok" when healthy).
+pub async fn integrity_check(db: &Path) -> String {
+    let store = gyrocast::storage::Store::open(&format!("sqlite://{}", db.display()))
+        .await
+        .expect("the database opens");
+    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
+        .fetch_one(store.pool())
+        .await
+        .unwrap();
+    store.close().await;
+    ok
 }
 
 /// The `gyrocast` binary serving `db` on a free port.
