@@ -4,44 +4,20 @@
 
 mod common;
 
-use std::time::Duration;
-
 use common::TestApp;
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use reqwest::StatusCode;
 use serde_json::Value;
 
-/// 100 s of white rate noise at 100 Hz, f64le, one axis: five 20 s frames.
-fn recording(seed: u64) -> Vec<u8> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..10_000)
-        .flat_map(|_| rng.random_range(-0.5f64..0.5).to_le_bytes())
-        .collect()
-}
-
+/// Uploads 100 s of white rate noise at 100 Hz, f64le, one axis (five
+/// 20 s frames), and waits for its job; returns the run's id.
 async fn upload(app: &TestApp, serial: &str, seed: u64, day: u32) -> i64 {
-    let resp = app
-        .client
-        .post(app.url(&format!(
-            "/v1/gyros/{serial}/runs?sample_rate_hz=100&input=rate&unit=deg/s&format=f64le\
-             &started_at=2026-03-{day:02}T08:00:00Z"
-        )))
-        .header("content-type", "application/octet-stream")
-        .body(recording(seed))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), StatusCode::ACCEPTED);
-    let v: Value = resp.json().await.unwrap();
-    let job = common::wait_job(
-        app,
-        v["job"]["id"].as_i64().unwrap(),
-        Duration::from_secs(120),
-    )
-    .await;
-    assert_eq!(job["status"], "succeeded", "{job}");
-    v["run"]["id"].as_i64().unwrap()
+    let query = format!(
+        "sample_rate_hz=100&input=rate&unit=deg/s&format=f64le&started_at=2026-03-{day:02}T08:00:00Z"
+    );
+    let body = common::sim::white_f64le(seed, 10_000, 0.5);
+    let created =
+        common::api::upload_and_wait(app, serial, &query, "application/octet-stream", body).await;
+    created["run"]["id"].as_i64().unwrap()
 }
 
 async fn body(app: &TestApp, path: &str) -> (StatusCode, String) {
@@ -118,8 +94,7 @@ async fn new_runs_and_deletions_refresh_only_their_gyro() {
     let v: Value = resp.json().await.unwrap();
     for job in v["jobs"].as_array().unwrap() {
         let id = job["id"].as_i64().unwrap();
-        let done = common::wait_job(&app, id, Duration::from_secs(120)).await;
-        assert_eq!(done["status"], "succeeded", "{done}");
+        common::api::wait_succeeded(&app, id).await;
     }
     let (_, a_hist_now) = body(&app, a_hist).await;
     assert_eq!(

@@ -12,43 +12,8 @@ use serde_json::Value;
 
 const UPLOAD: &str = "/v1/gyros/SN-K1/runs?sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20";
 
-fn keys(db: &Path, args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gyrocast"))
-        .arg("keys")
-        .args(args)
-        .arg("--db")
-        .arg(format!("sqlite://{}", db.display()))
-        .output()
-        .expect("gyrocast keys runs");
-    (
-        out.status.success(),
-        String::from_utf8(out.stdout).unwrap(),
-        String::from_utf8(out.stderr).unwrap(),
-    )
-}
-
 fn create(db: &Path, role: &str) -> String {
-    let (ok, stdout, stderr) = keys(db, &["create", "--role", role, "--label", "test"]);
-    assert!(ok, "keys create: {stderr}");
-    stdout.trim().to_string()
-}
-
-fn csv(dir: &Path) -> Vec<u8> {
-    let path = common::simulate(
-        dir,
-        "k.csv",
-        &[
-            "--rate",
-            "100",
-            "--duration-s",
-            "40",
-            "--axes",
-            "x",
-            "--n",
-            "0.1",
-        ],
-    );
-    std::fs::read(path).unwrap()
+    common::create_key(db, role, "test")
 }
 
 async fn assert_problem(resp: reqwest::Response, status: u16, method: &str, route: &str) -> Value {
@@ -74,7 +39,7 @@ async fn keys_gate_every_route_by_role() {
     let read = create(&db, "read");
     let write = create(&db, "write");
     let admin = create(&db, "admin");
-    let body = csv(dir.path());
+    let body = common::sim::rate_csv(dir.path(), "k.csv", "x", 40, None);
     let app = common::spawn_app_in(dir, |_| {}).await;
     let c = &app.client;
 
@@ -149,7 +114,7 @@ async fn keys_gate_every_route_by_role() {
 
     // Revoke the write key while the server runs: refused from then on.
     let write_id = write.split('_').nth(1).unwrap();
-    let (ok, _, stderr) = keys(&app.db_path(), &["revoke", write_id]);
+    let (ok, _, stderr) = common::keys(&app.db_path(), &["revoke", write_id]);
     assert!(ok, "{stderr}");
     let resp = c
         .get(app.url("/v1/gyros"))
@@ -173,7 +138,7 @@ async fn keys_gate_every_route_by_role() {
     assert_eq!(resp.status(), 200);
 
     // The list shows roles and revocation, never key text.
-    let (ok, stdout, _) = keys(&app.db_path(), &["list"]);
+    let (ok, stdout, _) = common::keys(&app.db_path(), &["list"]);
     assert!(ok);
     let list: Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(list.as_array().unwrap().len(), 3);
@@ -204,7 +169,7 @@ async fn the_first_key_closes_a_running_open_server() {
     assert_problem(resp, 401, "GET", "/v1/fleet").await;
     // Revoking the only key keeps the server closed.
     let id = key.split('_').nth(1).unwrap();
-    assert!(keys(&app.db_path(), &["revoke", id]).0);
+    assert!(common::keys(&app.db_path(), &["revoke", id]).0);
     let resp = app.client.get(app.url("/v1/fleet")).send().await.unwrap();
     assert_problem(resp, 401, "GET", "/v1/fleet").await;
 }
@@ -250,10 +215,10 @@ async fn beyond_loopback_a_key_is_required_to_start() {
 fn keys_commands_name_their_bad_arguments() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("k.db");
-    let (ok, _, stderr) = keys(&db, &["create", "--role", "root"]);
+    let (ok, _, stderr) = common::keys(&db, &["create", "--role", "root"]);
     assert!(!ok);
     assert!(stderr.contains("read, write or admin"), "{stderr}");
-    let (ok, _, stderr) = keys(&db, &["revoke", "12"]);
+    let (ok, _, stderr) = common::keys(&db, &["revoke", "12"]);
     assert!(!ok);
     assert!(stderr.contains("no key 12"), "{stderr}");
 }

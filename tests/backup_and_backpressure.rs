@@ -4,51 +4,16 @@
 mod common;
 
 use std::process::Command;
-use std::time::Duration;
 
+use common::api::get_json;
+use common::sim::{RATE_Q, rate_csv};
 use serde_json::Value;
-
-const UPLOAD: &str = "/v1/gyros/SN-B1/runs?sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20";
-
-async fn upload(app: &common::TestApp, body: Vec<u8>) -> reqwest::Response {
-    app.client
-        .post(app.url(UPLOAD))
-        .header("content-type", "text/csv")
-        .body(body)
-        .send()
-        .await
-        .expect("upload")
-}
-
-async fn get_json(app: &common::TestApp, path: &str) -> Value {
-    app.client
-        .get(app.url(path))
-        .send()
-        .await
-        .expect("GET")
-        .json()
-        .await
-        .expect("JSON")
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_queue_answers_503_and_stores_nothing() {
     let app = common::spawn_app_in(tempfile::tempdir().unwrap(), |c| c.max_queue = 0).await;
-    let csv = common::simulate(
-        app.dir.path(),
-        "run.csv",
-        &[
-            "--rate",
-            "100",
-            "--duration-s",
-            "60",
-            "--axes",
-            "x",
-            "--n",
-            "0.1",
-        ],
-    );
-    let resp = upload(&app, std::fs::read(&csv).unwrap()).await;
+    let csv = rate_csv(app.dir.path(), "run.csv", "x", 60, None);
+    let resp = common::api::post_csv(&app, "SN-B1", RATE_Q, csv).await;
     assert_eq!(resp.status(), 503);
     assert_eq!(resp.headers()["retry-after"], "30");
     assert_eq!(resp.headers()["content-type"], "application/problem+json");
@@ -72,30 +37,8 @@ async fn a_full_queue_answers_503_and_stores_nothing() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_backup_taken_while_serving_restores_every_run_and_history() {
     let app = common::spawn_app().await;
-    let csv = common::simulate(
-        app.dir.path(),
-        "run.csv",
-        &[
-            "--rate",
-            "100",
-            "--duration-s",
-            "120",
-            "--axes",
-            "x,y",
-            "--n",
-            "0.1",
-        ],
-    );
-    let resp = upload(&app, std::fs::read(&csv).unwrap()).await;
-    assert_eq!(resp.status(), 202);
-    let created: Value = resp.json().await.unwrap();
-    let job = common::wait_job(
-        &app,
-        created["job"]["id"].as_i64().unwrap(),
-        Duration::from_secs(60),
-    )
-    .await;
-    assert_eq!(job["status"], "succeeded");
+    let csv = rate_csv(app.dir.path(), "run.csv", "x,y", 120, None);
+    let created = common::api::upload_and_wait(&app, "SN-B1", RATE_Q, "text/csv", csv).await;
     let history = "/v1/gyros/SN-B1/coefficients?axis=y&coef=N";
     let before = get_json(&app, history).await;
     assert_eq!(before["points"].as_array().unwrap().len(), 6);

@@ -40,7 +40,7 @@ async fn jobs(client: &reqwest::Client, base: &str) -> Vec<Value> {
 fn recording(dir: &Path, i: usize) -> Vec<u8> {
     let dur = DURATION_S.to_string();
     let seed = (100 + i).to_string();
-    let path = common::simulate(
+    common::sim::simulated(
         dir,
         &format!("r{i}.f64le"),
         &[
@@ -63,8 +63,7 @@ fn recording(dir: &Path, i: usize) -> Vec<u8> {
             "--seed",
             &seed,
         ],
-    );
-    std::fs::read(path).expect("recording")
+    )
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -7,7 +7,6 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -30,26 +29,7 @@ const SERVE_ARGS: [&str; 6] = ["--workers", "2", "--lease-s", "2", "--max-queue"
 
 /// A distinct f64le rate recording: `seconds` at 200 Hz on `axes` axes.
 fn recording(seed: u64, seconds: usize, axes: usize) -> Vec<u8> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = seconds * 200 * axes;
-    let mut out = Vec::with_capacity(n * 8);
-    for _ in 0..n {
-        let v: f64 = rng.random_range(-1.0..1.0);
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    out
-}
-
-async fn integrity(db: &Path) -> String {
-    let store = gyrocast::storage::Store::open(&format!("sqlite://{}", db.display()))
-        .await
-        .expect("the database opens after a kill");
-    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
-        .fetch_one(store.pool())
-        .await
-        .unwrap();
-    store.close().await;
-    ok
+    common::sim::white_f64le(seed, seconds * 200 * axes, 1.0)
 }
 
 /// Uploads until the server dies; records every acknowledged (run, job).
@@ -137,7 +117,12 @@ async fn twenty_kills_lose_no_acknowledged_upload_and_corrupt_nothing() {
         for t in tasks {
             t.await.expect("load task");
         }
-        assert_eq!(integrity(&db).await, "ok", "after kill {}", kill + 1);
+        assert_eq!(
+            common::integrity_check(&db).await,
+            "ok",
+            "after kill {}",
+            kill + 1
+        );
     }
 
     // Restart once more and let the queue drain.
@@ -197,7 +182,7 @@ async fn twenty_kills_lose_no_acknowledged_upload_and_corrupt_nothing() {
         assert_eq!(j["status"], "succeeded", "job {job} of run {run}: {j}");
     }
     server.kill9();
-    assert_eq!(integrity(&db).await, "ok");
+    assert_eq!(common::integrity_check(&db).await, "ok");
     eprintln!(
         "{} acknowledged uploads survived {KILLS} kills",
         acked.len()

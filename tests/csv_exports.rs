@@ -4,13 +4,10 @@
 
 mod common;
 
-use std::time::Duration;
-
 use common::TestApp;
+use common::sim::INCREMENT_Q;
 use reqwest::StatusCode;
 use serde_json::Value;
-
-const UPLOAD_Q: &str = "sample_rate_hz=500&input=increment&unit=arcsec&frame_s=20";
 
 /// Parses RFC 4180 text (quoted fields, doubled quotes, CRLF or LF rows).
 fn parse_csv(text: &str) -> Vec<Vec<String>> {
@@ -129,7 +126,7 @@ async fn get_csv(
 async fn csv_exports_carry_the_json_numbers() {
     let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
-    let path = common::simulate(
+    let body = common::sim::simulated(
         files.path(),
         "r.csv",
         &[
@@ -155,24 +152,8 @@ async fn csv_exports_carry_the_json_numbers() {
             "5",
         ],
     );
-    let resp = app
-        .client
-        .post(app.url(&format!("/v1/gyros/SN-7/runs?{UPLOAD_Q}")))
-        .header("content-type", "text/csv")
-        .body(std::fs::read(path).unwrap())
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), StatusCode::ACCEPTED);
-    let answer: Value = resp.json().await.unwrap();
+    let answer = common::api::upload_and_wait(&app, "SN-7", INCREMENT_Q, "text/csv", body).await;
     let run_id = answer["run"]["id"].as_i64().unwrap();
-    let job = common::wait_job(
-        &app,
-        answer["job"]["id"].as_i64().unwrap(),
-        Duration::from_secs(120),
-    )
-    .await;
-    assert_eq!(job["status"], "succeeded", "{job}");
 
     // History: JSON first (cached), then CSV of the same path and query.
     let route = "/v1/gyros/{serial}/coefficients";

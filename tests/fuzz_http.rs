@@ -29,30 +29,8 @@ fn live() -> &'static Live {
             .unwrap();
         let app = rt.block_on(async {
             let app = common::spawn_app().await;
-            let csv = common::simulate(
-                app.dir.path(),
-                "seed.csv",
-                &[
-                    "--rate",
-                    "100",
-                    "--duration-s",
-                    "200",
-                    "--axes",
-                    "x",
-                    "--n",
-                    "0.1",
-                ],
-            );
-            let resp =
-                app.client
-                    .post(app.url(
-                        "/v1/gyros/SN-1/runs?sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20",
-                    ))
-                    .header("content-type", "text/csv")
-                    .body(std::fs::read(csv).unwrap())
-                    .send()
-                    .await
-                    .unwrap();
+            let csv = common::sim::rate_csv(app.dir.path(), "seed.csv", "x", 200, None);
+            let resp = common::api::post_csv(&app, "SN-1", common::sim::RATE_Q, csv).await;
             let v: Value = resp.json().await.unwrap();
             common::wait_job(
                 &app,

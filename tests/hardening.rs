@@ -8,61 +8,38 @@ use std::io::Write;
 use std::time::Duration;
 
 use common::TestApp;
+use common::api::{get_json, post_csv};
+use common::sim::RATE_Q;
 use reqwest::StatusCode;
 use serde_json::Value;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
-const Q100: &str = "sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20";
-
 /// A simulated recording of `axes` at 100 Hz, as CSV text.
 fn recording(app: &TestApp, name: &str, axes: &str, seconds: u32, seed: u32) -> String {
-    let path = common::simulate(
+    String::from_utf8(common::sim::rate_csv(
         app.dir.path(),
         name,
-        &[
-            "--rate",
-            "100",
-            "--duration-s",
-            &seconds.to_string(),
-            "--axes",
-            axes,
-            "--n",
-            "0.1",
-            "--seed",
-            &seed.to_string(),
-        ],
-    );
-    std::fs::read_to_string(path).unwrap()
-}
-
-async fn post_csv(app: &TestApp, serial: &str, query: &str, body: String) -> reqwest::Response {
-    app.client
-        .post(app.url(&format!("/v1/gyros/{serial}/runs?{query}")))
-        .header("content-type", "text/csv")
-        .body(body)
-        .send()
-        .await
-        .expect("upload answered")
+        axes,
+        seconds,
+        Some(seed),
+    ))
+    .unwrap()
 }
 
 async fn json(resp: reqwest::Response) -> Value {
     resp.json().await.expect("JSON body")
 }
 
-async fn get(app: &TestApp, path: &str) -> Value {
-    json(app.client.get(app.url(path)).send().await.unwrap()).await
-}
-
 /// Every job the server holds, of any status.
 async fn job_count(app: &TestApp) -> usize {
-    get(app, "/v1/jobs?limit=500").await["jobs"]
+    get_json(app, "/v1/jobs?limit=500").await["jobs"]
         .as_array()
         .unwrap()
         .len()
 }
 
 async fn run_count(app: &TestApp) -> usize {
-    get(app, "/v1/gyros").await["gyros"]
+    get_json(app, "/v1/gyros").await["gyros"]
         .as_array()
         .unwrap()
         .iter()
@@ -96,11 +73,10 @@ async fn formula_axis_names_come_back_as_text_in_every_csv() {
     let header = "=HYPERLINK(\"http://evil.example\"),=cmd|' /C calc'!A0,+SUM(1+1),@SUM(1)";
     let csv = recording(&app, "f.csv", "a,b,c,d", 120, 1);
     let body = format!("{header}\n{}", csv.split_once('\n').unwrap().1);
-    let resp = post_csv(&app, "SN-F", Q100, body).await;
+    let resp = post_csv(&app, "SN-F", RATE_Q, body).await;
     assert_eq!(resp.status(), 202);
     let job = json(resp).await["job"]["id"].as_i64().unwrap();
-    let done = common::wait_job(&app, job, Duration::from_secs(120)).await;
-    assert_eq!(done["status"], "succeeded", "{done}");
+    common::api::wait_succeeded(&app, job).await;
 
     let analysis = get_csv(&app, "/v1/runs/1/analysis").await;
     let fleet = get_csv(&app, "/v1/fleet?coef=N").await;
@@ -125,7 +101,7 @@ async fn formula_axis_names_come_back_as_text_in_every_csv() {
         assert!(rows >= 4, "{what}: {text}");
     }
     // JSON keeps the names as given: it is not read by spreadsheets.
-    let axes = get(&app, "/v1/runs/1/analysis").await["axes"].clone();
+    let axes = get_json(&app, "/v1/runs/1/analysis").await["axes"].clone();
     assert_eq!(axes[0]["name"], "=HYPERLINK(\"http://evil.example\")");
 }
 
@@ -165,12 +141,19 @@ async fn bidi_and_invalid_utf8_are_refused_in_names_and_labels() {
     let app = common::spawn_app().await;
     let csv = recording(&app, "b.csv", "x", 30, 2);
     let spoofed = format!("g\u{202E}x\n{}", csv.split_once('\n').unwrap().1);
-    let (status, body) = problem(post_csv(&app, "SN-L", Q100, spoofed).await).await;
+    let (status, body) = problem(post_csv(&app, "SN-L", RATE_Q, spoofed).await).await;
     assert_problem(status, &body, 422, &["U+202E"]);
     for label in ["ok%FF", "a%E2%80%AEb", "tab%09"] {
-        let (status, body) =
-            problem(post_csv(&app, "SN-L", &format!("{Q100}&label={label}"), csv.clone()).await)
-                .await;
+        let (status, body) = problem(
+            post_csv(
+                &app,
+                "SN-L",
+                &format!("{RATE_Q}&label={label}"),
+                csv.clone(),
+            )
+            .await,
+        )
+        .await;
         assert_problem(status, &body, 400, &["label"]);
     }
     assert_eq!(run_count(&app).await, 0);
@@ -182,7 +165,7 @@ async fn bidi_and_invalid_utf8_are_refused_in_names_and_labels() {
 async fn reanalysis_steps_are_bounded_and_name_the_frame_count() {
     let app = common::spawn_app().await;
     // 120 s at 1 kHz, one axis: one-sample steps would make 100 001 frames.
-    let path = common::simulate(
+    let body = common::sim::simulated(
         app.dir.path(),
         "k.csv",
         &[
@@ -197,7 +180,7 @@ async fn reanalysis_steps_are_bounded_and_name_the_frame_count() {
         ],
     );
     let q = "sample_rate_hz=1000&input=rate&unit=deg/s&frame_s=20";
-    let resp = post_csv(&app, "SN-R", q, std::fs::read_to_string(path).unwrap()).await;
+    let resp = post_csv(&app, "SN-R", q, body).await;
     assert_eq!(resp.status(), 202);
     let job = json(resp).await["job"]["id"].as_i64().unwrap();
     common::wait_job(&app, job, Duration::from_secs(120)).await;
@@ -254,7 +237,7 @@ async fn the_queue_limit_holds_under_concurrent_uploads_batches_and_reanalysis()
     }
     let resp = app
         .client
-        .post(app.url(&format!("/v1/gyros/SN-Q/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-Q/runs?{RATE_Q}")))
         .multipart(form)
         .send()
         .await
@@ -267,7 +250,7 @@ async fn the_queue_limit_holds_under_concurrent_uploads_batches_and_reanalysis()
     let mut tasks = Vec::new();
     for k in 0..50 {
         let client = app.client.clone();
-        let url = app.url(&format!("/v1/gyros/SN-Q/runs?{Q100}"));
+        let url = app.url(&format!("/v1/gyros/SN-Q/runs?{RATE_Q}"));
         let b = body(k);
         tasks.push(tokio::spawn(async move {
             client
@@ -335,7 +318,7 @@ async fn foreign_hosts_origins_and_bare_forms_are_refused() {
 
     // A page on another site posting an upload.
     let resp = bare
-        .post(app.url(&format!("/v1/gyros/SN-X/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-X/runs?{RATE_Q}")))
         .header("content-type", "text/csv")
         .header("origin", "http://attacker.example")
         .body(csv.clone())
@@ -353,7 +336,7 @@ async fn foreign_hosts_origins_and_bare_forms_are_refused() {
             .unwrap(),
     );
     let resp = bare
-        .post(app.url(&format!("/v1/gyros/SN-X/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-X/runs?{RATE_Q}")))
         .multipart(form)
         .send()
         .await
@@ -372,7 +355,7 @@ async fn foreign_hosts_origins_and_bare_forms_are_refused() {
 
     // The server's own page and programs still work.
     let resp = bare
-        .post(app.url(&format!("/v1/gyros/SN-X/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-X/runs?{RATE_Q}")))
         .header("content-type", "text/csv")
         .header("origin", app.base.clone())
         .body(csv.clone())
@@ -387,7 +370,7 @@ async fn foreign_hosts_origins_and_bare_forms_are_refused() {
             .unwrap(),
     );
     let resp = bare
-        .post(app.url(&format!("/v1/gyros/SN-X/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-X/runs?{RATE_Q}")))
         .header("x-gyrocast-client", "lims-script")
         .multipart(form)
         .send()
@@ -407,7 +390,7 @@ async fn compressed_bodies_are_decoded_and_bombs_are_413() {
     })
     .await;
     let csv = recording(&app, "z.csv", "x", 30, 5);
-    let plain = json(post_csv(&app, "SN-P", Q100, csv.clone()).await).await;
+    let plain = json(post_csv(&app, "SN-P", RATE_Q, csv.clone()).await).await;
     let n = plain["run"]["n_samples"].as_i64().unwrap();
     assert_eq!(n, 3000);
 
@@ -417,7 +400,7 @@ async fn compressed_bodies_are_decoded_and_bombs_are_413() {
     for (coding, body) in [("gzip", gz.finish().unwrap()), ("zstd", zs)] {
         let resp = app
             .client
-            .post(app.url(&format!("/v1/gyros/SN-Z/runs?{Q100}")))
+            .post(app.url(&format!("/v1/gyros/SN-Z/runs?{RATE_Q}")))
             .header("content-type", "text/csv")
             .header("content-encoding", coding)
             .body(body)
@@ -440,7 +423,7 @@ async fn compressed_bodies_are_decoded_and_bombs_are_413() {
     assert!(bomb.len() < 1024 * 1024);
     let resp = app
         .client
-        .post(app.url(&format!("/v1/gyros/SN-B/runs?{Q100}")))
+        .post(app.url(&format!("/v1/gyros/SN-B/runs?{RATE_Q}")))
         .header("content-type", "text/csv")
         .header("content-encoding", "gzip")
         .body(bomb)
@@ -453,7 +436,7 @@ async fn compressed_bodies_are_decoded_and_bombs_are_413() {
     for coding in ["foo", "br", "gzip, zstd"] {
         let resp = app
             .client
-            .post(app.url(&format!("/v1/gyros/SN-B/runs?{Q100}")))
+            .post(app.url(&format!("/v1/gyros/SN-B/runs?{RATE_Q}")))
             .header("content-type", "text/csv")
             .header("content-encoding", coding)
             .body(csv.clone())
@@ -463,7 +446,7 @@ async fn compressed_bodies_are_decoded_and_bombs_are_413() {
         let (status, body) = problem(resp).await;
         assert_problem(status, &body, 415, &["Content-Encoding"]);
     }
-    let gyros = get(&app, "/v1/gyros").await;
+    let gyros = get_json(&app, "/v1/gyros").await;
     let serials: Vec<&str> = gyros["gyros"]
         .as_array()
         .unwrap()
@@ -482,9 +465,16 @@ async fn times_headers_ids_and_labels_at_their_edges() {
         "0000-01-01T00:00:00Z",
         "1969-12-31T23:59:59Z",
     ] {
-        let (status, body) =
-            problem(post_csv(&app, "SN-E", &format!("{Q100}&started_at={t}"), csv.clone()).await)
-                .await;
+        let (status, body) = problem(
+            post_csv(
+                &app,
+                "SN-E",
+                &format!("{RATE_Q}&started_at={t}"),
+                csv.clone(),
+            )
+            .await,
+        )
+        .await;
         assert_problem(status, &body, 400, &["started_at", "2200"]);
     }
 
@@ -521,12 +511,12 @@ async fn times_headers_ids_and_labels_at_their_edges() {
     assert_eq!(resp.headers()["x-request-id"], "lims-7.run_2:retry-1");
 
     // A label is set once: a new label on the same body is a conflict.
-    let first = post_csv(&app, "SN-E", &format!("{Q100}&label=first"), csv.clone()).await;
+    let first = post_csv(&app, "SN-E", &format!("{RATE_Q}&label=first"), csv.clone()).await;
     assert_eq!(first.status(), 202);
     let (status, body) =
-        problem(post_csv(&app, "SN-E", &format!("{Q100}&label=second"), csv.clone()).await).await;
+        problem(post_csv(&app, "SN-E", &format!("{RATE_Q}&label=second"), csv.clone()).await).await;
     assert_problem(status, &body, 409, &["run 1", "\"first\""]);
-    for same in [format!("{Q100}&label=first"), Q100.to_string()] {
+    for same in [format!("{RATE_Q}&label=first"), RATE_Q.to_string()] {
         let again = post_csv(&app, "SN-E", &same, csv.clone()).await;
         assert_eq!(again.status(), 200);
         assert_eq!(json(again).await["run"]["label"], "first");
@@ -557,7 +547,7 @@ async fn a_huge_content_length_is_413_before_the_body_is_read() {
     let addr = app.base.trim_start_matches("http://").to_string();
     let mut tcp = tokio::net::TcpStream::connect(&addr).await.unwrap();
     let head = format!(
-        "POST /v1/gyros/SN-H/runs?{Q100} HTTP/1.1\r\nHost: {addr}\r\n\
+        "POST /v1/gyros/SN-H/runs?{RATE_Q} HTTP/1.1\r\nHost: {addr}\r\n\
          Content-Type: text/csv\r\nContent-Length: 10737418240\r\n\r\nx\n1\n"
     );
     tcp.write_all(head.as_bytes()).await.unwrap();
@@ -590,7 +580,7 @@ async fn an_expected_503_is_logged_as_a_warning_not_an_error() {
     let server = common::ServerProcess::start(&dir.path().join("w.db"), &["--max-queue", "0"]);
     let csv = "x\n".to_string() + &"0.5\n".repeat(3000);
     let resp = reqwest::Client::new()
-        .post(format!("{}/v1/gyros/SN-W/runs?{Q100}", server.base))
+        .post(format!("{}/v1/gyros/SN-W/runs?{RATE_Q}", server.base))
         .header("content-type", "text/csv")
         .body(csv)
         .send()

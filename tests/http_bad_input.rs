@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::TestApp;
+use common::api::{get_checked, post_csv};
 use reqwest::StatusCode;
 use serde_json::Value;
 
@@ -350,14 +350,6 @@ async fn assert_problem(
     body
 }
 
-async fn get_json(app: &TestApp, route: &str, path: &str) -> (StatusCode, Value) {
-    let resp = app.client.get(app.url(path)).send().await.expect("GET");
-    let status = resp.status();
-    let body: Value = resp.json().await.expect("JSON");
-    common::openapi::check_response("GET", route, status.as_u16(), &body);
-    (status, body)
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_uploads_are_problems_and_store_nothing() {
     let app = common::spawn_app().await;
@@ -431,44 +423,28 @@ async fn bad_uploads_are_problems_and_store_nothing() {
         ("/v1/runs/abc", "/v1/runs/{id}"),
         ("/v1/jobs/-1", "/v1/jobs/{id}"),
     ] {
-        let (status, body) = get_json(&app, route, path).await;
+        let (status, body) = get_checked(&app, route, path).await;
         assert_eq!(status, StatusCode::BAD_REQUEST, "{path}: {body}");
         let detail = body["detail"].as_str().unwrap();
         assert!(detail.starts_with("parameter "), "{path}: {detail}");
     }
-    let (status, body) = get_json(&app, "/v1/jobs", "/v1/jobs?staus=queued").await;
+    let (status, body) = get_checked(&app, "/v1/jobs", "/v1/jobs?staus=queued").await;
     assert_eq!(status, StatusCode::BAD_REQUEST);
     assert!(body["detail"].as_str().unwrap().contains("staus"), "{body}");
 
     // Nothing was stored.
-    let (_, gyros) = get_json(&app, "/v1/gyros", "/v1/gyros").await;
+    let (_, gyros) = get_checked(&app, "/v1/gyros", "/v1/gyros").await;
     assert_eq!(gyros["gyros"], serde_json::json!([]), "{gyros}");
-    let (_, jobs) = get_json(&app, "/v1/jobs", "/v1/jobs").await;
+    let (_, jobs) = get_checked(&app, "/v1/jobs", "/v1/jobs").await;
     assert_eq!(jobs["jobs"], serde_json::json!([]), "{jobs}");
-    let (status, health) = get_json(&app, "/healthz", "/healthz").await;
+    let (status, health) = get_checked(&app, "/healthz", "/healthz").await;
     assert_eq!(status, StatusCode::OK);
     assert_eq!(health["status"], "ok");
 
     // And a valid upload still works.
-    let resp = app
-        .client
-        .post(app.url(&format!("/v1/gyros/GYRO-1/runs?{OK_Q}")))
-        .header("content-type", "text/csv")
-        .body(csv(300))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), StatusCode::ACCEPTED);
-    let created: Value = resp.json().await.unwrap();
+    let created = common::api::upload_and_wait(&app, "GYRO-1", OK_Q, "text/csv", csv(300)).await;
     common::openapi::check_response("POST", "/v1/gyros/{serial}/runs", 202, &created);
-    let job = common::wait_job(
-        &app,
-        created["job"]["id"].as_i64().unwrap(),
-        std::time::Duration::from_secs(60),
-    )
-    .await;
-    assert_eq!(job["status"], "succeeded", "{job}");
-    let (_, gyros) = get_json(&app, "/v1/gyros", "/v1/gyros").await;
+    let (_, gyros) = get_checked(&app, "/v1/gyros", "/v1/gyros").await;
     assert_eq!(gyros["gyros"].as_array().unwrap().len(), 1);
     app.stop().await;
 }
@@ -522,18 +498,11 @@ async fn bodies_over_the_limit_are_413() {
     )
     .await;
     // A body under the limit is fine.
-    let resp = app
-        .client
-        .post(app.url(&format!("/v1/gyros/GYRO-1/runs?{OK_Q}")))
-        .header("content-type", "text/csv")
-        .body(csv(400))
-        .send()
-        .await
-        .unwrap();
+    let resp = post_csv(&app, "GYRO-1", OK_Q, csv(400)).await;
     assert_eq!(resp.status(), StatusCode::ACCEPTED);
     let created: Value = resp.json().await.unwrap();
     common::openapi::check_response("POST", "/v1/gyros/{serial}/runs", 202, &created);
-    let (_, jobs) = get_json(&app, "/v1/jobs", "/v1/jobs").await;
+    let (_, jobs) = get_checked(&app, "/v1/jobs", "/v1/jobs").await;
     assert_eq!(
         jobs["jobs"].as_array().unwrap().len(),
         1,

@@ -6,80 +6,33 @@ mod common;
 
 use std::time::Duration;
 
+use common::api::get_json;
+use common::sim::RATE_Q;
 use serde_json::Value;
 
-const UPLOAD: &str = "/v1/gyros/SN-F1/runs?sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20";
-
-fn recording(dir: &std::path::Path, name: &str, seconds: &str) -> Vec<u8> {
-    let path = common::simulate(
-        dir,
-        name,
-        &[
-            "--rate",
-            "100",
-            "--duration-s",
-            seconds,
-            "--axes",
-            "x",
-            "--n",
-            "0.1",
-        ],
-    );
-    std::fs::read(path).unwrap()
+/// 100 Hz rate noise on one axis for `seconds`, as CSV.
+fn recording(dir: &std::path::Path, name: &str, seconds: u32) -> Vec<u8> {
+    common::sim::rate_csv(dir, name, "x", seconds, None)
 }
 
 async fn upload(app: &common::TestApp, body: Vec<u8>) -> reqwest::Response {
-    app.client
-        .post(app.url(UPLOAD))
-        .header("content-type", "text/csv")
-        .body(body)
-        .send()
-        .await
-        .unwrap()
+    common::api::post_csv(app, "SN-F1", RATE_Q, body).await
 }
 
 async fn runs_of(app: &common::TestApp) -> i64 {
-    let v: Value = app
-        .client
-        .get(app.url("/v1/gyros/SN-F1"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    v["runs"].as_i64().unwrap_or(0)
-}
-
-async fn integrity(db: &std::path::Path) -> String {
-    let store = gyrocast::storage::Store::open(&format!("sqlite://{}", db.display()))
-        .await
-        .unwrap();
-    let ok: String = sqlx::query_scalar("PRAGMA integrity_check")
-        .fetch_one(store.pool())
-        .await
-        .unwrap();
-    store.close().await;
-    ok
+    get_json(app, "/v1/gyros/SN-F1").await["runs"]
+        .as_i64()
+        .unwrap_or(0)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_disk_answers_507_and_keeps_what_it_had() {
     let dir = tempfile::tempdir().unwrap();
-    let small = recording(dir.path(), "small.csv", "60");
-    let big = recording(dir.path(), "big.csv", "6000");
+    let small = recording(dir.path(), "small.csv", 60);
+    let big = recording(dir.path(), "big.csv", 6000);
     let app = common::spawn_app_in(dir, |c| c.max_db_bytes = Some(2 * 1024 * 1024)).await;
 
-    let resp = upload(&app, small).await;
-    assert_eq!(resp.status(), 202);
-    let first: Value = resp.json().await.unwrap();
-    let job = common::wait_job(
-        &app,
-        first["job"]["id"].as_i64().unwrap(),
-        Duration::from_secs(60),
-    )
-    .await;
-    assert_eq!(job["status"], "succeeded", "{job}");
+    common::api::upload_and_wait(&app, "SN-F1", RATE_Q, "text/csv", small).await;
 
     // 600 000 samples, 4.8 MB as stored: past the 2 MiB cap.
     let resp = upload(&app, big.clone()).await;
@@ -96,20 +49,15 @@ async fn a_full_disk_answers_507_and_keeps_what_it_had() {
 
     // Reads go on, the first run and its history are intact, nothing half-stored.
     assert_eq!(runs_of(&app).await, 1);
-    let history: Value = app
-        .client
-        .get(app.url("/v1/gyros/SN-F1/coefficients?axis=x&coef=N"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let history = get_json(&app, "/v1/gyros/SN-F1/coefficients?axis=x&coef=N").await;
     assert_eq!(history["points"].as_array().unwrap().len(), 3, "{history}");
 
     // With room again (the cap lifted), the same upload goes through.
     let dir = app.stop().await;
-    assert_eq!(integrity(&dir.path().join("test.db")).await, "ok");
+    assert_eq!(
+        common::integrity_check(&dir.path().join("test.db")).await,
+        "ok"
+    );
     let app = common::spawn_app_in(dir, |_| {}).await;
     let resp = upload(&app, big).await;
     assert_eq!(resp.status(), 202);
@@ -119,7 +67,7 @@ async fn a_full_disk_answers_507_and_keeps_what_it_had() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_read_only_database_serves_reads_and_refuses_writes_with_503() {
     let dir = tempfile::tempdir().unwrap();
-    let body = recording(dir.path(), "r.csv", "60");
+    let body = recording(dir.path(), "r.csv", 60);
     let app = common::spawn_app_in(dir, |_| {}).await;
     let created: Value = upload(&app, body.clone()).await.json().await.unwrap();
     let job_id = created["job"]["id"].as_i64().unwrap();
@@ -145,7 +93,7 @@ async fn a_read_only_database_serves_reads_and_refuses_writes_with_503() {
         resp.status()
     );
 
-    let resp = upload(&app, recording(app.dir.path(), "r2.csv", "40")).await;
+    let resp = upload(&app, recording(app.dir.path(), "r2.csv", 40)).await;
     assert_eq!(resp.status(), 503);
     assert!(resp.headers().contains_key("retry-after"));
     let p: Value = resp.json().await.unwrap();
@@ -170,5 +118,8 @@ async fn a_read_only_database_serves_reads_and_refuses_writes_with_503() {
         .unwrap();
     assert_eq!(resp.status(), 503);
     let dir = app.stop().await;
-    assert_eq!(integrity(&dir.path().join("test.db")).await, "ok");
+    assert_eq!(
+        common::integrity_check(&dir.path().join("test.db")).await,
+        "ok"
+    );
 }

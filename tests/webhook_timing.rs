@@ -61,16 +61,8 @@ async fn live_receiver() -> (u16, Arc<Mutex<Vec<(SystemTime, Bytes)>>>) {
 
 async fn upload(app: &common::TestApp, serial: &str, body: Vec<u8>, callback: &str) -> i64 {
     let callback: String = form_urlencoded::byte_serialize(callback.as_bytes()).collect();
-    let resp = app
-        .client
-        .post(app.url(&format!(
-            "/v1/gyros/{serial}/runs?{QUERY}&callback_url={callback}"
-        )))
-        .header("content-type", "application/octet-stream")
-        .body(body)
-        .send()
-        .await
-        .unwrap();
+    let query = format!("{QUERY}&callback_url={callback}");
+    let resp = common::api::post_run(app, serial, &query, "application/octet-stream", body).await;
     let status = resp.status().as_u16();
     let created: Value = resp.json().await.unwrap();
     assert_eq!(status, 202, "{created}");
@@ -78,14 +70,7 @@ async fn upload(app: &common::TestApp, serial: &str, body: Vec<u8>, callback: &s
 }
 
 async fn job(app: &common::TestApp, id: i64) -> Value {
-    app.client
-        .get(app.url(&format!("/v1/jobs/{id}")))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap()
+    common::api::get_json(app, &format!("/v1/jobs/{id}")).await
 }
 
 fn time_of(text: &Value) -> SystemTime {
@@ -104,7 +89,7 @@ async fn a_dead_receiver_delays_nobody_else_and_backoff_is_as_documented() {
         c.webhook_timeout = Duration::from_secs(1);
     })
     .await;
-    let recording = common::simulate(
+    let body = common::sim::simulated(
         app.dir.path(),
         "r.f64le",
         &[
@@ -126,7 +111,6 @@ async fn a_dead_receiver_delays_nobody_else_and_backoff_is_as_documented() {
             "9",
         ],
     );
-    let body = std::fs::read(recording).unwrap();
 
     // 30 deliveries to the dead receiver, one to a second dead one.
     let dead_url = format!("http://127.0.0.1:{dead_port}/hook");

@@ -65,7 +65,7 @@ fn expected_signature(secret: &str, body: &[u8]) -> String {
 /// A short 1-axis recording of angle increments, f64le, 100 Hz.
 fn recording(dir: &std::path::Path, seed: u32) -> Vec<u8> {
     let seed = seed.to_string();
-    let path = common::simulate(
+    common::sim::simulated(
         dir,
         &format!("r{seed}.f64le"),
         &[
@@ -88,8 +88,7 @@ fn recording(dir: &std::path::Path, seed: u32) -> Vec<u8> {
             "--seed",
             &seed,
         ],
-    );
-    std::fs::read(path).unwrap()
+    )
 }
 
 const QUERY: &str = "sample_rate_hz=100&input=increment&unit=arcsec&format=f64le&axes=1&frame_s=20";
@@ -360,21 +359,6 @@ async fn pending_delivery_survives_kill_9() {
     drop(server);
 }
 
-/// Makes a key of `role` in the database `db`, with the real binary.
-fn create_key(db: &std::path::Path, role: &str) -> String {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyrocast"))
-        .args(["keys", "create", "--role", role, "--label", "hooks", "--db"])
-        .arg(format!("sqlite://{}", db.display()))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap().trim().to_string()
-}
-
 /// An upload of `body` with `callback` as is (not checked here).
 async fn try_upload(
     client: &reqwest::Client,
@@ -633,9 +617,9 @@ async fn only_the_admin_sees_a_callbacks_detail() {
     let hook_url = format!("http://127.0.0.1:{port}/hook?token=s3cret-token");
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("test.db");
-    let read = create_key(&db, "read");
-    let write = create_key(&db, "write");
-    let admin = create_key(&db, "admin");
+    let read = common::create_key(&db, "read", "hooks");
+    let write = common::create_key(&db, "write", "hooks");
+    let admin = common::create_key(&db, "admin", "hooks");
     let body = recording(dir.path(), 6);
     let app = common::spawn_app_in(dir, |c| {
         c.webhook_allow = vec!["127.0.0.1".parse().unwrap()];
