@@ -1,6 +1,9 @@
 //! End-to-end tests of the HTTP API, used as a lab would use it: simulate
 //! recordings, upload them, wait for the jobs, read histories, analyses,
-//! forecasts and the fleet view, reanalyse, delete, restart.
+//! forecasts and the fleet view, reanalyse, delete, restart. One test per
+//! feature, each on its own server; a feature that needs earlier steps
+//! (a batch to reanalyse, a reanalysis to delete from) sets them up with
+//! the helpers below.
 
 mod common;
 
@@ -9,41 +12,14 @@ use std::process::Command;
 use std::time::Duration;
 
 use common::TestApp;
+use common::api::{JOB_WAIT, answer, get_checked, get_ok, wait_ok};
+use common::sim::INCREMENT_Q as UPLOAD_Q;
 use reqwest::StatusCode;
 use reqwest::header::HeaderMap;
 use serde_json::Value;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 const COEFS: [&str; 5] = ["Q", "N", "B", "K", "R"];
-const UPLOAD_Q: &str = "sample_rate_hz=500&input=increment&unit=arcsec&frame_s=20";
-const JOB_WAIT: Duration = Duration::from_secs(120);
-
-/// Reads a JSON answer and checks it against the OpenAPI document.
-async fn answer(
-    resp: reqwest::Response,
-    method: &str,
-    route: &str,
-) -> (StatusCode, HeaderMap, Value) {
-    let status = resp.status();
-    let headers = resp.headers().clone();
-    let text = resp.text().await.expect("body");
-    let body: Value = serde_json::from_str(&text)
-        .unwrap_or_else(|e| panic!("{method} {route}: {status} answer is not JSON ({e}): {text}"));
-    common::openapi::check_response(method, route, status.as_u16(), &body);
-    (status, headers, body)
-}
-
-async fn get(app: &TestApp, route: &str, path: &str) -> (StatusCode, Value) {
-    let resp = app.client.get(app.url(path)).send().await.expect("GET");
-    let (status, _, body) = answer(resp, "GET", route).await;
-    (status, body)
-}
-
-async fn get_ok(app: &TestApp, route: &str, path: &str) -> Value {
-    let (status, body) = get(app, route, path).await;
-    assert_eq!(status, StatusCode::OK, "GET {path}: {body}");
-    body
-}
 
 async fn upload(
     app: &TestApp,
@@ -68,18 +44,11 @@ async fn upload(
     .await
 }
 
-async fn wait_ok(app: &TestApp, job_id: i64) -> Value {
-    let job = common::wait_job(app, job_id, JOB_WAIT).await;
-    common::openapi::check_response("GET", "/v1/jobs/{id}", 200, &job);
-    assert_eq!(job["status"], "succeeded", "job {job_id}: {job}");
-    job
-}
-
 /// A 3-axis recording of angle increments in arcsec at 500 Hz.
 fn simulate(dir: &Path, name: &str, duration_s: u32, seed: u32) -> Vec<u8> {
     let dur = duration_s.to_string();
     let seed = seed.to_string();
-    let path = common::simulate(
+    common::sim::simulated(
         dir,
         name,
         &[
@@ -104,8 +73,7 @@ fn simulate(dir: &Path, name: &str, duration_s: u32, seed: u32) -> Vec<u8> {
             "--seed",
             &seed,
         ],
-    );
-    std::fs::read(path).expect("read recording")
+    )
 }
 
 /// `gyrocast analyze` on the same file with the same flags.
@@ -239,15 +207,153 @@ async fn job_count(app: &TestApp) -> usize {
         .len()
 }
 
+// ---- Shared setup: the runs the features below are checked on. ----------
+
+/// GYRO-A's upload parameters: started 2026-01-01, labelled "shift 1".
+fn q_a() -> String {
+    format!("{UPLOAD_Q}&started_at=2026-01-01T00:00:00Z&label=shift%201")
+}
+
+/// GYRO-A's recording, written to `files`/a.csv: 240 s, 12 frames of 20 s.
+fn body_a(files: &Path) -> Vec<u8> {
+    simulate(files, "a.csv", 240, 1)
+}
+
+/// GYRO-A's run uploaded and its job succeeded: (run id, job id).
+async fn analysed_run_a(app: &TestApp, files: &Path) -> (i64, i64) {
+    let (status, _, created) = upload(app, "GYRO-A", &q_a(), body_a(files), None).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{created}");
+    let job_id = created["job"]["id"].as_i64().unwrap();
+    wait_ok(app, job_id).await;
+    (created["run"]["id"].as_i64().unwrap(), job_id)
+}
+
+/// GYRO-I's two 40 s recordings (2 frames each) and their queries,
+/// started on 2026-01-02 and 2026-01-03.
+fn runs_i(files: &Path) -> [(String, Vec<u8>); 2] {
+    [
+        (
+            format!("{UPLOAD_Q}&started_at=2026-01-02T00:00:00Z"),
+            simulate(files, "i1.csv", 40, 7),
+        ),
+        (
+            format!("{UPLOAD_Q}&started_at=2026-01-03T00:00:00Z"),
+            simulate(files, "i2.csv", 40, 8),
+        ),
+    ]
+}
+
+/// GYRO-I's two runs uploaded with Idempotency-Keys and analysed.
+async fn analysed_runs_i(app: &TestApp, files: &Path) {
+    for ((query, body), key) in runs_i(files).into_iter().zip(["lab-42-a", "lab-42-b"]) {
+        let (status, _, created) = upload(app, "GYRO-I", &query, body, Some(key)).await;
+        assert_eq!(status, StatusCode::ACCEPTED, "{created}");
+        wait_ok(app, created["job"]["id"].as_i64().unwrap()).await;
+    }
+}
+
+/// GYRO-B's two 120 s recordings (6 frames of 20 s each) as one multipart
+/// upload started 2026-02-01.
+async fn post_batch_b(app: &TestApp, files: &Path) -> (StatusCode, HeaderMap, Value) {
+    let b1 = simulate(files, "b1.csv", 120, 3);
+    let b2 = simulate(files, "b2.csv", 120, 4);
+    let part = |bytes: Vec<u8>, name: &str| {
+        reqwest::multipart::Part::bytes(bytes)
+            .file_name(name.to_string())
+            .mime_str("text/csv")
+            .unwrap()
+    };
+    let form = reqwest::multipart::Form::new()
+        .part("run1", part(b1, "b1.csv"))
+        .part("run2", part(b2, "b2.csv"));
+    let resp = app
+        .client
+        .post(app.url(&format!(
+            "/v1/gyros/GYRO-B/runs?{UPLOAD_Q}&started_at=2026-02-01T00:00:00Z"
+        )))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    answer(resp, "POST", "/v1/gyros/{serial}/runs").await
+}
+
+/// Polls a batch until it succeeded (never finished with errors).
+async fn wait_batch(app: &TestApp, batch_id: i64) -> Value {
+    let deadline = tokio::time::Instant::now() + JOB_WAIT;
+    loop {
+        let b = get_ok(app, "/v1/batches/{id}", &format!("/v1/batches/{batch_id}")).await;
+        if b["status"] == "succeeded" {
+            return b;
+        }
+        assert_ne!(b["status"], "finished_with_errors", "{b}");
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "batch still {}",
+            b["status"]
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+fn run_ids(runs: &Value) -> Vec<i64> {
+    runs.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["id"].as_i64().unwrap())
+        .collect()
+}
+
+/// GYRO-B's batch uploaded and analysed: (batch id, its run ids).
+async fn analysed_batch_b(app: &TestApp, files: &Path) -> (i64, Vec<i64>) {
+    let (status, _, batch) = post_batch_b(app, files).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{batch}");
+    let batch_id = batch["batch"]["id"].as_i64().unwrap();
+    wait_batch(app, batch_id).await;
+    (batch_id, run_ids(&batch["runs"]))
+}
+
+/// Asks for GYRO-B's reanalysis with 10 s frames.
+async fn post_reanalyze_b(app: &TestApp) -> (StatusCode, HeaderMap, Value) {
+    let resp = app
+        .client
+        .post(app.url("/v1/gyros/GYRO-B/reanalyze?frame_s=10"))
+        .send()
+        .await
+        .unwrap();
+    answer(resp, "POST", "/v1/gyros/{serial}/reanalyze").await
+}
+
+/// GYRO-B reanalysed with 10 s frames (12 frames per run), every job
+/// succeeded: the reanalysis batch's id.
+async fn reanalysed_b(app: &TestApp) -> i64 {
+    let (status, _, re) = post_reanalyze_b(app).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{re}");
+    for j in re["jobs"].as_array().unwrap() {
+        wait_ok(app, j["id"].as_i64().unwrap()).await;
+    }
+    re["batch"]["id"].as_i64().unwrap()
+}
+
+async fn delete_run(app: &TestApp, run_id: i64) -> (StatusCode, Value) {
+    let resp = app
+        .client
+        .delete(app.url(&format!("/v1/runs/{run_id}")))
+        .send()
+        .await
+        .unwrap();
+    let (status, _, body) = answer(resp, "DELETE", "/v1/runs/{id}").await;
+    (status, body)
+}
+
+// ---- Uploads, jobs and their deduplication ---------------------------------
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn lab_workflow_end_to_end() {
+async fn upload_answers_202_with_the_stored_run_and_its_queued_job() {
     let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
-
-    // --- Upload one run of 12 frames of 20 s.
-    let body_a = simulate(files.path(), "a.csv", 240, 1);
-    let q_a = format!("{UPLOAD_Q}&started_at=2026-01-01T00:00:00Z&label=shift%201");
-    let (status, headers, created) = upload(&app, "GYRO-A", &q_a, body_a.clone(), None).await;
+    let body_a = body_a(files.path());
+    let (status, headers, created) = upload(&app, "GYRO-A", &q_a(), body_a.clone(), None).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{created}");
     let run = &created["run"];
     let job = &created["job"];
@@ -281,6 +387,17 @@ async fn lab_workflow_end_to_end() {
     assert_eq!(job["params"]["frame_s"], 20.0);
     assert!(job["error"].is_null());
     assert!(job["created_at"].is_string());
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_finished_job_shows_its_attempt_and_the_run_is_analysed() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (status, _, created) = upload(&app, "GYRO-A", &q_a(), body_a(files.path()), None).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{created}");
+    let run_id = created["run"]["id"].as_i64().unwrap();
+    let job_id = created["job"]["id"].as_i64().unwrap();
 
     let done = wait_ok(&app, job_id).await;
     assert_eq!(done["attempts"], 1);
@@ -289,8 +406,87 @@ async fn lab_workflow_end_to_end() {
     let run_now = get_ok(&app, "/v1/runs/{id}", &format!("/v1/runs/{run_id}")).await;
     assert_eq!(run_now["analysed"], true);
     assert_eq!(run_now["job"]["id"], job_id);
+    app.stop().await;
+}
 
-    // --- Histories equal the CLI's per-frame coefficients.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reposting_the_same_upload_is_200_with_the_same_run_and_no_job() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (run_id, job_id) = analysed_run_a(&app, files.path()).await;
+
+    let jobs_before = job_count(&app).await;
+    let (status, headers, again) = upload(&app, "GYRO-A", &q_a(), body_a(files.path()), None).await;
+    assert_eq!(status, StatusCode::OK, "{again}");
+    assert!(headers.get("location").is_none());
+    assert_eq!(again["run"]["id"], run_id);
+    assert_eq!(again["job"]["id"], job_id);
+    assert_eq!(job_count(&app).await, jobs_before);
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idempotency_key_replays_the_run_and_refuses_another_body() {
+    // A retried upload with the key is the same run; the key reused for
+    // another body is refused and stores nothing.
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let [(q_i1, body_i1), (q_i2, body_i2)] = runs_i(files.path());
+    let jobs_before = job_count(&app).await;
+    let (status, _, first) = upload(&app, "GYRO-I", &q_i1, body_i1.clone(), Some("lab-42-a")).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{first}");
+    let (status, _, retried) =
+        upload(&app, "GYRO-I", &q_i1, body_i1.clone(), Some("lab-42-a")).await;
+    assert_eq!(status, StatusCode::OK, "same key: {retried}");
+    assert_eq!(retried["run"]["id"], first["run"]["id"]);
+    assert_eq!(retried["job"]["id"], first["job"]["id"]);
+    let (status, headers, reused) =
+        upload(&app, "GYRO-I", &q_i2, body_i2.clone(), Some("lab-42-a")).await;
+    assert!(
+        status.is_client_error(),
+        "key reused for another body: {status} {reused}"
+    );
+    assert_eq!(headers["content-type"], "application/problem+json");
+    assert!(
+        reused["detail"]
+            .as_str()
+            .unwrap()
+            .contains("Idempotency-Key"),
+        "{reused}"
+    );
+    assert_eq!(job_count(&app).await, jobs_before + 1);
+    let (status, _, second) = upload(&app, "GYRO-I", &q_i2, body_i2, Some("lab-42-b")).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "new key: {second}");
+    assert_ne!(second["run"]["id"], first["run"]["id"]);
+    assert_eq!(job_count(&app).await, jobs_before + 2);
+    wait_ok(&app, first["job"]["id"].as_i64().unwrap()).await;
+    wait_ok(&app, second["job"]["id"].as_i64().unwrap()).await;
+    let h = history(&app, "GYRO-I", "x", "N").await;
+    let runs_in_order: Vec<&Value> = h["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| &p["run_id"])
+        .collect();
+    assert_eq!(
+        runs_in_order,
+        [
+            &first["run"]["id"],
+            &first["run"]["id"],
+            &second["run"]["id"],
+            &second["run"]["id"]
+        ]
+    );
+    app.stop().await;
+}
+
+// ---- Histories and the stored analysis -------------------------------------
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn history_equals_the_cli_frame_coefficients() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (run_id, _) = analysed_run_a(&app, files.path()).await;
     let cli = cli_analysis(&files.path().join("a.csv"), "20");
     let t0 = 1_767_225_600.0; // 2026-01-01T00:00:00Z
     for (ai, axis) in AXES.iter().enumerate() {
@@ -330,7 +526,15 @@ async fn lab_workflow_end_to_end() {
             }
         }
     }
-    // The stored analysis is the CLI's JSON.
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stored_analysis_is_the_cli_json() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (run_id, _) = analysed_run_a(&app, files.path()).await;
+    let cli = cli_analysis(&files.path().join("a.csv"), "20");
     let resp = app
         .client
         .get(app.url(&format!("/v1/runs/{run_id}/analysis")))
@@ -341,8 +545,16 @@ async fn lab_workflow_end_to_end() {
     let (status, _, analysis) = answer(resp, "GET", "/v1/runs/{id}/analysis").await;
     assert_eq!(status, StatusCode::OK);
     assert_json_close(&analysis, &cli, 1e-9, "analysis");
+    app.stop().await;
+}
 
-    // --- Classic forecast with a holdout equals a plain GM(1,1).
+// ---- Forecasts --------------------------------------------------------------
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
     let holdout = 3;
     let mut positive_series = 0;
     for axis in AXES {
@@ -390,8 +602,16 @@ async fn lab_workflow_end_to_end() {
         }
     }
     assert!(positive_series >= 3, "at least N on every axis is positive");
+    app.stop().await;
+}
 
-    // --- Improved forecast: the validation grade follows its C (Table 2).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn improved_forecast_grade_follows_its_c_ratio() {
+    // The validation grade follows its C (Table 2).
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
+    let holdout = 3;
     for axis in AXES {
         let fc = get_ok(
             &app,
@@ -407,8 +627,16 @@ async fn lab_workflow_end_to_end() {
         assert_eq!(v["grade"], grade(c), "{axis}: {v}");
         assert_eq!(v["predicted"].as_array().unwrap().len(), holdout);
     }
+    app.stop().await;
+}
 
-    // --- Fleet, gyro list, one gyro.
+// ---- Fleet and gyro views ---------------------------------------------------
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn fleet_and_gyro_list_show_the_uploaded_gyro() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
     let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
     let rows = fleet["rows"].as_array().unwrap();
     for axis in AXES {
@@ -426,6 +654,15 @@ async fn lab_workflow_end_to_end() {
         gyros["gyros"][0]["last_run_started_at"],
         "2026-01-01T00:00:00Z"
     );
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
+    let cli = cli_analysis(&files.path().join("a.csv"), "20");
     let gyro = get_ok(&app, "/v1/gyros/{serial}", "/v1/gyros/GYRO-A").await;
     assert_eq!(gyro["serial"], "GYRO-A");
     assert_eq!(gyro["runs"], 1);
@@ -443,91 +680,18 @@ async fn lab_workflow_end_to_end() {
             ));
         }
     }
-    let (status, missing) = get(&app, "/v1/gyros/{serial}", "/v1/gyros/NOPE").await;
+    let (status, missing) = get_checked(&app, "/v1/gyros/{serial}", "/v1/gyros/NOPE").await;
     assert_eq!(status, StatusCode::NOT_FOUND, "{missing}");
+    app.stop().await;
+}
 
-    // --- Re-posting the same body and parameters: 200, same run, no job.
-    let jobs_before = job_count(&app).await;
-    let (status, headers, again) = upload(&app, "GYRO-A", &q_a, body_a.clone(), None).await;
-    assert_eq!(status, StatusCode::OK, "{again}");
-    assert!(headers.get("location").is_none());
-    assert_eq!(again["run"]["id"], run_id);
-    assert_eq!(again["job"]["id"], job_id);
-    assert_eq!(job_count(&app).await, jobs_before);
+// ---- Batches, reanalysis, deletion ------------------------------------------
 
-    // --- Idempotency-Key: a retried upload with the key is the same run;
-    // the key reused for another body is refused and stores nothing.
-    let body_i1 = simulate(files.path(), "i1.csv", 40, 7);
-    let body_i2 = simulate(files.path(), "i2.csv", 40, 8);
-    let q_i1 = format!("{UPLOAD_Q}&started_at=2026-01-02T00:00:00Z");
-    let q_i2 = format!("{UPLOAD_Q}&started_at=2026-01-03T00:00:00Z");
-    let (status, _, first) = upload(&app, "GYRO-I", &q_i1, body_i1.clone(), Some("lab-42-a")).await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{first}");
-    let (status, _, retried) =
-        upload(&app, "GYRO-I", &q_i1, body_i1.clone(), Some("lab-42-a")).await;
-    assert_eq!(status, StatusCode::OK, "same key: {retried}");
-    assert_eq!(retried["run"]["id"], first["run"]["id"]);
-    assert_eq!(retried["job"]["id"], first["job"]["id"]);
-    let (status, headers, reused) =
-        upload(&app, "GYRO-I", &q_i2, body_i2.clone(), Some("lab-42-a")).await;
-    assert!(
-        status.is_client_error(),
-        "key reused for another body: {status} {reused}"
-    );
-    assert_eq!(headers["content-type"], "application/problem+json");
-    assert!(
-        reused["detail"]
-            .as_str()
-            .unwrap()
-            .contains("Idempotency-Key"),
-        "{reused}"
-    );
-    assert_eq!(job_count(&app).await, jobs_before + 1);
-    let (status, _, second) = upload(&app, "GYRO-I", &q_i2, body_i2, Some("lab-42-b")).await;
-    assert_eq!(status, StatusCode::ACCEPTED, "new key: {second}");
-    assert_ne!(second["run"]["id"], first["run"]["id"]);
-    assert_eq!(job_count(&app).await, jobs_before + 2);
-    wait_ok(&app, first["job"]["id"].as_i64().unwrap()).await;
-    wait_ok(&app, second["job"]["id"].as_i64().unwrap()).await;
-    let h = history(&app, "GYRO-I", "x", "N").await;
-    let runs_in_order: Vec<&Value> = h["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| &p["run_id"])
-        .collect();
-    assert_eq!(
-        runs_in_order,
-        [
-            &first["run"]["id"],
-            &first["run"]["id"],
-            &second["run"]["id"],
-            &second["run"]["id"]
-        ]
-    );
-
-    // --- A multipart upload of two recordings is a batch.
-    let b1 = simulate(files.path(), "b1.csv", 120, 3);
-    let b2 = simulate(files.path(), "b2.csv", 120, 4);
-    let part = |bytes: Vec<u8>, name: &str| {
-        reqwest::multipart::Part::bytes(bytes)
-            .file_name(name.to_string())
-            .mime_str("text/csv")
-            .unwrap()
-    };
-    let form = reqwest::multipart::Form::new()
-        .part("run1", part(b1, "b1.csv"))
-        .part("run2", part(b2, "b2.csv"));
-    let resp = app
-        .client
-        .post(app.url(&format!(
-            "/v1/gyros/GYRO-B/runs?{UPLOAD_Q}&started_at=2026-02-01T00:00:00Z"
-        )))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
-    let (status, headers, batch) = answer(resp, "POST", "/v1/gyros/{serial}/runs").await;
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_multipart_upload_of_two_recordings_is_one_batch() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (status, headers, batch) = post_batch_b(&app, files.path()).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{batch}");
     let batch_id = batch["batch"]["id"].as_i64().unwrap();
     assert_eq!(
@@ -536,26 +700,7 @@ async fn lab_workflow_end_to_end() {
     );
     assert_eq!(batch["runs"].as_array().unwrap().len(), 2);
     assert_eq!(batch["jobs"].as_array().unwrap().len(), 2);
-    let b_runs: Vec<i64> = batch["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["id"].as_i64().unwrap())
-        .collect();
-    let deadline = tokio::time::Instant::now() + JOB_WAIT;
-    let final_batch = loop {
-        let b = get_ok(&app, "/v1/batches/{id}", &format!("/v1/batches/{batch_id}")).await;
-        if b["status"] == "succeeded" {
-            break b;
-        }
-        assert_ne!(b["status"], "finished_with_errors", "{b}");
-        assert!(
-            tokio::time::Instant::now() < deadline,
-            "batch still {}",
-            b["status"]
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let final_batch = wait_batch(&app, batch_id).await;
     assert_eq!(final_batch["progress"], 1.0);
     assert_eq!(final_batch["counts"]["succeeded"], 2);
     for axis in AXES {
@@ -567,16 +712,17 @@ async fn lab_workflow_end_to_end() {
             12
         );
     }
+    app.stop().await;
+}
 
-    // --- Reanalysis with 10 s frames: one job per run, history replaced.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reanalysis_makes_one_job_per_run_and_replaces_the_history() {
+    // 10 s frames instead of 20 s.
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (_, b_runs) = analysed_batch_b(&app, files.path()).await;
     let jobs_before = job_count(&app).await;
-    let resp = app
-        .client
-        .post(app.url("/v1/gyros/GYRO-B/reanalyze?frame_s=10"))
-        .send()
-        .await
-        .unwrap();
-    let (status, headers, re) = answer(resp, "POST", "/v1/gyros/{serial}/reanalyze").await;
+    let (status, headers, re) = post_reanalyze_b(&app).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{re}");
     let re_batch = re["batch"]["id"].as_i64().unwrap();
     assert_eq!(
@@ -614,19 +760,22 @@ async fn lab_workflow_end_to_end() {
             assert_eq!(frames, (0..12).collect::<Vec<_>>());
         }
     }
+    app.stop().await;
+}
 
-    // --- Deleting a run removes its frames and refreshes the forecasts.
-    let resp = app
-        .client
-        .delete(app.url(&format!("/v1/runs/{}", b_runs[0])))
-        .send()
-        .await
-        .unwrap();
-    let (status, _, deleted) = answer(resp, "DELETE", "/v1/runs/{id}").await;
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
+    // On GYRO-B's batch reanalysed with 10 s frames: 12 frames per run.
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (_, b_runs) = analysed_batch_b(&app, files.path()).await;
+    reanalysed_b(&app).await;
+
+    let (status, deleted) = delete_run(&app, b_runs[0]).await;
     assert_eq!(status, StatusCode::OK, "{deleted}");
     assert_eq!(deleted["deleted"]["run_id"], b_runs[0]);
     assert_eq!(deleted["deleted"]["serial"], "GYRO-B");
-    let (status, _) = get(&app, "/v1/runs/{id}", &format!("/v1/runs/{}", b_runs[0])).await;
+    let (status, _) = get_checked(&app, "/v1/runs/{id}", &format!("/v1/runs/{}", b_runs[0])).await;
     assert_eq!(status, StatusCode::NOT_FOUND);
     let h = history(&app, "GYRO-B", "x", "N").await;
     let points = h["points"].as_array().unwrap();
@@ -658,8 +807,16 @@ async fn lab_workflow_end_to_end() {
             .iter()
             .all(|j| j["run_id"] == b_runs[1])
     );
+    app.stop().await;
+}
 
-    // --- Operations endpoints.
+// ---- Operations and restarts ------------------------------------------------
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_readiness_and_metrics_answer_after_a_job() {
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
     assert_eq!(get_ok(&app, "/healthz", "/healthz").await["status"], "ok");
     assert_eq!(get_ok(&app, "/readyz", "/readyz").await["status"], "ready");
     let resp = app.client.get(app.url("/metrics")).send().await.unwrap();
@@ -672,8 +829,22 @@ async fn lab_workflow_end_to_end() {
     ] {
         assert!(metrics.contains(name), "metrics lack {name}:\n{metrics}");
     }
+    app.stop().await;
+}
 
-    // --- A graceful restart on the same database changes nothing.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_graceful_restart_on_the_same_database_changes_no_answer() {
+    // Every kind of state: an analysed run, runs with Idempotency-Keys, a
+    // batch, its reanalysis and a deleted run.
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    let (run_id, _) = analysed_run_a(&app, files.path()).await;
+    analysed_runs_i(&app, files.path()).await;
+    let (batch_id, b_runs) = analysed_batch_b(&app, files.path()).await;
+    let re_batch = reanalysed_b(&app).await;
+    let (status, deleted) = delete_run(&app, b_runs[0]).await;
+    assert_eq!(status, StatusCode::OK, "{deleted}");
+
     let snapshot_paths: Vec<(&str, String)> = {
         let mut v = vec![
             ("/v1/gyros", "/v1/gyros".to_string()),
