@@ -435,7 +435,7 @@ impl ForecastChart {
             svg.elem("g").attr("class", Role::Smoothed.class()).open();
             polyline(
                 &mut svg,
-                &runs(map(&smoothed)),
+                &runs(map(smoothed)),
                 "gc-smoothed-line",
                 2.0,
                 Some("2 3"),
@@ -443,7 +443,7 @@ impl ForecastChart {
             svg.close("g");
         }
         svg.elem("g").attr("class", Role::Data.class()).open();
-        let hist_px = map(&hist);
+        let hist_px = map(hist);
         polyline(
             &mut svg,
             &runs(hist_px.iter().copied()),
@@ -457,7 +457,7 @@ impl ForecastChart {
         svg.close("g");
         if !fitted.is_empty() {
             svg.elem("g").attr("class", Role::Fitted.class()).open();
-            polyline(&mut svg, &runs(map(&fitted)), "gc-fitted-line", 2.0, None);
+            polyline(&mut svg, &runs(map(fitted)), "gc-fitted-line", 2.0, None);
             svg.close("g");
         }
         if !forecast.is_empty() {
@@ -475,7 +475,7 @@ impl ForecastChart {
                 2.0,
                 Some("6 4"),
             );
-            for (x, y) in map(&forecast)
+            for (x, y) in map(forecast)
                 .into_iter()
                 .flatten()
                 .filter(|_| forecast.len() <= 200)
@@ -486,7 +486,7 @@ impl ForecastChart {
         }
         if !predicted.is_empty() {
             svg.elem("g").attr("class", Role::Forecast.class()).open();
-            for (x, y) in map(&predicted).into_iter().flatten() {
+            for (x, y) in map(predicted).into_iter().flatten() {
                 svg.marker(Shape::Ring, x, y, 4.0, "gc-predicted");
             }
             svg.close("g");

@@ -32,18 +32,18 @@
 //! area and draws axes; `legend` lays out and draws legends; [`allan`],
 //! [`series`] and [`forecast`] are the charts.
 
-pub mod allan;
-pub mod forecast;
-pub mod format;
+mod allan;
+mod forecast;
+pub(crate) mod format;
 mod legend;
 mod plot;
-pub mod scale;
-pub mod series;
-pub mod stored;
-pub mod svg;
+pub(crate) mod scale;
+mod series;
+mod stored;
+pub(crate) mod svg;
 #[cfg(test)]
 mod test_support;
-pub mod theme;
+pub(crate) mod theme;
 
 pub use allan::AllanChart;
 pub use forecast::{AccuracyNote, ForecastChart};

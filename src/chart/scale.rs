@@ -69,7 +69,9 @@ impl Scale {
         t >= t0.min(t1) - slack && t <= t0.max(t1) + slack
     }
 
-    /// The data value at pixel `p` (inverse of [`Scale::map`]).
+    /// The data value at pixel `p` (inverse of [`Scale::map`]); the tests'
+    /// round trip.
+    #[cfg(test)]
     pub fn invert(&self, p: f64) -> f64 {
         let (t0, t1) = (self.transform(self.domain.0), self.transform(self.domain.1));
         let span = self.range.1 - self.range.0;

@@ -8,6 +8,8 @@ use std::fmt::Write;
 /// become entities, and characters XML 1.0 does not allow at all (C0
 /// controls other than tab, line feed and carriage return, and U+FFFE/FFFF)
 /// become U+FFFD, so any user string yields a well-formed document.
+/// The writer escapes through `escape_into`; this form is for tests.
+#[cfg(test)]
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     escape_into(&mut out, s);

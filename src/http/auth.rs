@@ -5,53 +5,19 @@
 //! description stay open. A request that passes carries its [`Caller`] in
 //! its extensions, for handlers that show more to admins.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use axum::extract::{Request, State};
 use axum::http::{HeaderValue, Method, header};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
+use std::sync::atomic::Ordering;
+
+use super::caller::Caller;
 use super::problem::ApiError;
 use super::state::AppState;
 use crate::auth::{PresentedKey, Role};
 
 use super::body::DRAIN_TIME;
-
-/// Who made a request, as the key check found it; in the request's
-/// extensions past [`require_key`] (not on the open endpoints).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Caller {
-    /// The key's role; `None` in keyless mode (no key exists and the
-    /// server listens on loopback only), where anyone is the operator.
-    pub role: Option<Role>,
-}
-
-impl Caller {
-    /// True for the operator: an admin key, or anyone in keyless mode.
-    pub fn is_operator(&self) -> bool {
-        self.role.is_none_or(|r| r == Role::Admin)
-    }
-}
-
-/// When keys are required.
-#[derive(Debug, Default)]
-pub struct AuthPolicy {
-    /// Set when the server listens beyond loopback.
-    pub always: bool,
-    /// Latched once a key is seen to exist; keys are never deleted, so it
-    /// never needs to go back.
-    keys_exist: AtomicBool,
-}
-
-impl AuthPolicy {
-    pub fn new(always: bool) -> Self {
-        AuthPolicy {
-            always,
-            keys_exist: AtomicBool::new(false),
-        }
-    }
-}
 
 pub async fn require_key(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
     if super::routes::is_open_path(req.uri().path()) {

@@ -6,7 +6,7 @@ use axum::extract::{RawQuery, State};
 use axum::{Extension, Json};
 use serde_json::{Value, json};
 
-use super::auth::Caller;
+use super::caller::Caller;
 use super::params::PathId;
 use super::problem::ApiError;
 use super::query::EndpointQuery;

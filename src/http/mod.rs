@@ -8,6 +8,7 @@ mod batches;
 mod body;
 mod cache;
 mod callback_guard;
+mod caller;
 mod charts;
 mod dashboard;
 pub mod edge;
@@ -34,7 +35,7 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::timeout::{RequestBodyTimeoutLayer, TimeoutLayer};
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
-pub use auth::{AuthPolicy, Caller};
+pub use caller::{AuthPolicy, Caller};
 pub use routes::{Access, BodyKind, Endpoint, route_table};
 pub use state::{AppState, Limits};
 

@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use tokio::sync::Notify;
 
-use super::auth::AuthPolicy;
 use super::cache::ResponseCache;
+use super::caller::AuthPolicy;
 use super::edge::EdgePolicy;
 use crate::metrics::Metrics;
 use crate::service::QueueLimits;

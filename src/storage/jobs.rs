@@ -7,8 +7,7 @@ use sqlx::{Sqlite, Transaction};
 
 use super::deliveries::enqueue_delivery;
 use super::frames::FrameRow;
-use super::records::{BatchRecord, JOB_COLUMNS, JobRecord};
-use super::runs::{QueueFull, queue_depth_in};
+use super::records::{BatchRecord, JOB_COLUMNS, JobRecord, params_of, params_text};
 use super::{Store, StoreError, now_us};
 use crate::job::JobStatus;
 use crate::job::{JobError, JobParams};
@@ -34,6 +33,35 @@ pub struct JobFilter {
     pub limit: i64,
 }
 
+/// A refusal to enqueue: `depth` jobs are queued or running, and `adding`
+/// more would pass `limit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueueFull {
+    pub depth: i64,
+    pub adding: i64,
+    pub limit: i64,
+}
+
+impl QueueFull {
+    /// A request that adds more jobs than the limit can never succeed;
+    /// retrying later helps only the others.
+    pub fn is_permanent(&self) -> bool {
+        self.adding > self.limit
+    }
+}
+
+/// Jobs queued or running, read inside a write transaction so that the
+/// count and the inserts that follow it are one atomic step.
+pub(super) async fn queue_depth_in(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+) -> Result<i64, StoreError> {
+    Ok(
+        sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE status IN ('queued', 'running')")
+            .fetch_one(&mut **tx)
+            .await?,
+    )
+}
+
 pub(super) async fn insert_job(
     tx: &mut Transaction<'_, Sqlite>,
     run_id: i64,
@@ -55,16 +83,6 @@ pub(super) async fn insert_job(
     .bind(callback_url)
     .fetch_one(&mut **tx)
     .await?)
-}
-
-/// The JSON of `jobs.params_json`.
-pub(super) fn params_text(params: &JobParams) -> Result<String, StoreError> {
-    serde_json::to_string(params).map_err(|e| StoreError::Corrupt(format!("job parameters: {e}")))
-}
-
-/// Reads `jobs.params_json` back.
-pub(super) fn params_of(text: &str) -> Result<JobParams, StoreError> {
-    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("jobs.params_json: {e}")))
 }
 
 impl Store {

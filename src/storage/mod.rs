@@ -32,10 +32,10 @@ pub use deliveries::{
 };
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
-pub use jobs::{ClaimedJob, JobFilter};
+pub use jobs::{ClaimedJob, JobFilter, QueueFull};
 pub use keys::{KeyRecord, StoredKey};
 pub use records::{BatchRecord, GyroRecord, JobRecord, RunRecord};
-pub use runs::{NewRun, QueueFull, UploadOutcome};
+pub use runs::{NewRun, UploadOutcome};
 pub use samples::{decode_samples, encode_samples};
 
 #[derive(Debug, Error)]

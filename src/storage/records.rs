@@ -4,7 +4,6 @@ use sqlx::Row;
 use sqlx::sqlite::SqliteRow;
 
 use super::StoreError;
-use super::jobs::params_of;
 use crate::job::{JobError, JobParams, JobStatus};
 use crate::recording::{Format, InputKind, Signal, Unit};
 
@@ -123,6 +122,16 @@ impl JobRecord {
             finished_us: row.try_get("finished_us")?,
         })
     }
+}
+
+/// The JSON of `jobs.params_json`.
+pub(super) fn params_text(params: &JobParams) -> Result<String, StoreError> {
+    serde_json::to_string(params).map_err(|e| StoreError::Corrupt(format!("job parameters: {e}")))
+}
+
+/// Reads `jobs.params_json` back.
+pub(super) fn params_of(text: &str) -> Result<JobParams, StoreError> {
+    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("jobs.params_json: {e}")))
 }
 
 /// Reads `jobs.error_json` back.

@@ -3,6 +3,7 @@
 
 use sqlx::Row;
 
+use super::jobs::{QueueFull, queue_depth_in};
 use super::records::{JOB_COLUMNS, JobRecord, RUN_COLUMNS, RunRecord};
 use super::{Store, StoreError, now_us};
 use crate::analysis::StoredReport;
@@ -60,35 +61,6 @@ pub enum UploadOutcome {
     /// The new jobs would take the queue past its limit: nothing was
     /// written.
     QueueFull(QueueFull),
-}
-
-/// A refusal to enqueue: `depth` jobs are queued or running, and `adding`
-/// more would pass `limit`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct QueueFull {
-    pub depth: i64,
-    pub adding: i64,
-    pub limit: i64,
-}
-
-impl QueueFull {
-    /// A request that adds more jobs than the limit can never succeed;
-    /// retrying later helps only the others.
-    pub fn is_permanent(&self) -> bool {
-        self.adding > self.limit
-    }
-}
-
-/// Jobs queued or running, read inside a write transaction so that the
-/// count and the inserts that follow it are one atomic step.
-pub(super) async fn queue_depth_in(
-    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
-) -> Result<i64, StoreError> {
-    Ok(
-        sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE status IN ('queued', 'running')")
-            .fetch_one(&mut **tx)
-            .await?,
-    )
 }
 
 impl Store {
