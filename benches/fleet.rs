@@ -4,6 +4,8 @@
 
 use std::time::{Duration, Instant};
 
+use gyrocast::fit::Term;
+use gyrocast::grey::Model;
 use gyrocast::server::{Application, ServeConfig};
 use gyrocast::storage::StoredForecast;
 
@@ -41,11 +43,11 @@ async fn main() {
         let rows: Vec<StoredForecast> = ["x", "y", "z"]
             .iter()
             .flat_map(|axis| {
-                ["classic", "improved"].iter().map(|model| StoredForecast {
+                [Model::Classic, Model::Improved].map(|model| StoredForecast {
                     serial: serial.clone(),
                     axis: axis.to_string(),
-                    coefficient: "N".into(),
-                    model: model.to_string(),
+                    coefficient: Term::N,
+                    model,
                     latest: history[89] + g as f64 * 1e-7,
                     at_horizon: Some(path[29]),
                     a: Some(-0.001),

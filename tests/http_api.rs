@@ -742,6 +742,14 @@ async fn reanalysis_makes_one_job_per_run_and_replaces_the_history() {
         wait_ok(&app, j["id"].as_i64().unwrap()).await;
     }
     assert_eq!(job_count(&app).await, jobs_before + 2);
+    // Each run now reports the frame length its stored analysis used.
+    for r in &b_runs {
+        let (status, run) = get_checked(&app, "/v1/runs/{id}", &format!("/v1/runs/{r}")).await;
+        assert_eq!(status, StatusCode::OK, "{run}");
+        assert_eq!(run["frame_s"], 10.0, "{run}");
+        let analysis = common::api::get_json(&app, &format!("/v1/runs/{r}/analysis")).await;
+        assert_eq!(analysis["frame_s"], 10.0);
+    }
     for axis in AXES {
         let h = history(&app, "GYRO-B", axis, "N").await;
         let points = h["points"].as_array().unwrap();

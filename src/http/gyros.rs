@@ -57,9 +57,9 @@ pub async fn get(
             for term in Term::ALL {
                 coefficients.insert(term.name().into(), json!(f.values[term.index()]));
                 let mut by_model = serde_json::Map::new();
-                for fc in forecasts.iter().filter(|c| c.axis == f.axis && c.coefficient == term.name()) {
+                for fc in forecasts.iter().filter(|c| c.axis == f.axis && c.coefficient == term) {
                     by_model.insert(
-                        fc.model.clone(),
+                        fc.model.to_string(),
                         json!({"grade": fc.grade, "a": fc.a, "at_horizon": fc.at_horizon, "horizon": DEFAULT_HORIZON}),
                     );
                 }

@@ -185,11 +185,7 @@ impl EndpointQuery for JobFilter {
                 })
             })
             .transpose()?;
-        let serial = q
-            .text("serial")
-            .map(str::parse::<Serial>)
-            .transpose()?
-            .map(|s| s.to_string());
+        let serial = q.text("serial").map(str::parse::<Serial>).transpose()?;
         Ok(JobFilter {
             status,
             serial,

@@ -90,9 +90,7 @@ pub fn rank(rows: Vec<FleetRow>, horizon: usize, threshold: Option<f64>) -> Vec<
 
 /// The ranking `q` asks for.
 pub async fn fleet(store: &Store, q: &FleetQuery) -> Result<Vec<Ranked>, ServiceError> {
-    let rows = store
-        .fleet(q.term.name(), &q.model.to_string(), q.axis.as_deref())
-        .await?;
+    let rows = store.fleet(q.term, q.model, q.axis.as_deref()).await?;
     Ok(rank(rows, q.horizon, q.threshold))
 }
 
@@ -104,8 +102,8 @@ mod tests {
         FleetRow {
             serial: serial.into(),
             axis: "x".into(),
-            coefficient: "N".into(),
-            model: "classic".into(),
+            coefficient: Term::N,
+            model: Model::Classic,
             latest,
             at_horizon: None,
             a: None,

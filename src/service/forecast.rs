@@ -181,8 +181,8 @@ pub fn forecasts_for(
             Some(StoredForecast {
                 serial: serial.to_string(),
                 axis: axis.to_string(),
-                coefficient: term.name().to_string(),
-                model: model.to_string(),
+                coefficient: term,
+                model,
                 latest,
                 at_horizon: report.forecast.get(DEFAULT_HORIZON - 1).copied(),
                 a: Some(report.a),

@@ -6,6 +6,8 @@ use sqlx::sqlite::SqliteRow;
 
 use super::records::GyroRecord;
 use super::{Store, StoreError, now_us};
+use crate::fit::Term;
+use crate::grey::Model;
 use sqlx::AssertSqlSafe;
 
 /// A forecast as cached: its summary and the forecast path.
@@ -13,8 +15,8 @@ use sqlx::AssertSqlSafe;
 pub struct StoredForecast {
     pub serial: String,
     pub axis: String,
-    pub coefficient: String,
-    pub model: String,
+    pub coefficient: Term,
+    pub model: Model,
     /// The latest measured value of the series.
     pub latest: f64,
     /// The forecast `grey::DEFAULT_HORIZON` steps ahead.
@@ -51,8 +53,8 @@ impl Store {
             )
             .bind(&f.serial)
             .bind(&f.axis)
-            .bind(&f.coefficient)
-            .bind(&f.model)
+            .bind(f.coefficient.name())
+            .bind(f.model.to_string())
             .bind(f.latest)
             .bind(f.at_horizon)
             .bind(f.a)
@@ -71,16 +73,16 @@ impl Store {
     /// optionally of one axis.
     pub async fn fleet(
         &self,
-        coefficient: &str,
-        model: &str,
+        coefficient: Term,
+        model: Model,
         axis: Option<&str>,
     ) -> Result<Vec<FleetRow>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
             "SELECT {FLEET_COLUMNS} FROM forecasts \
              WHERE coefficient = ?1 AND model = ?2 AND (?3 IS NULL OR axis = ?3) ORDER BY serial, axis"
         )))
-        .bind(coefficient)
-        .bind(model)
+        .bind(coefficient.name())
+        .bind(model.to_string())
         .bind(axis)
         .fetch_all(&self.reads)
         .await?;
@@ -132,13 +134,20 @@ impl Store {
 const FLEET_COLUMNS: &str =
     "serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, path";
 
+/// A text column of `forecasts` read back as the type it was written from.
+fn parsed<T: std::str::FromStr>(r: &SqliteRow, column: &str) -> Result<T, StoreError> {
+    let text: String = r.try_get(column)?;
+    text.parse()
+        .map_err(|_| StoreError::Corrupt(format!("forecasts.{column} {text:?}")))
+}
+
 fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
     let path: Vec<u8> = r.try_get("path")?;
     Ok(FleetRow {
         serial: r.try_get("serial")?,
         axis: r.try_get("axis")?,
-        coefficient: r.try_get("coefficient")?,
-        model: r.try_get("model")?,
+        coefficient: parsed(r, "coefficient")?,
+        model: parsed(r, "model")?,
         latest: r.try_get("latest")?,
         at_horizon: r.try_get("at_horizon")?,
         a: r.try_get("a")?,

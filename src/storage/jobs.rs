@@ -11,6 +11,7 @@ use super::records::{BatchRecord, JOB_COLUMNS, JobRecord, params_of, params_text
 use super::{Store, StoreError, now_us};
 use crate::job::JobStatus;
 use crate::job::{JobError, JobParams};
+use crate::serial::Serial;
 use sqlx::AssertSqlSafe;
 
 /// A job taken from the queue by one worker.
@@ -27,7 +28,7 @@ pub struct ClaimedJob {
 #[derive(Debug, Clone, Default)]
 pub struct JobFilter {
     pub status: Option<JobStatus>,
-    pub serial: Option<String>,
+    pub serial: Option<Serial>,
     /// Only jobs with an id below this (the cursor of the previous page).
     pub before_id: Option<i64>,
     pub limit: i64,
@@ -104,7 +105,7 @@ impl Store {
              ORDER BY j.id DESC LIMIT ?4"
         )))
         .bind(filter.status.map(JobStatus::as_str))
-        .bind(&filter.serial)
+        .bind(filter.serial.as_ref().map(Serial::as_str))
         .bind(filter.before_id)
         .bind(filter.limit)
         .fetch_all(&self.reads)
