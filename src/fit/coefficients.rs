@@ -24,6 +24,10 @@ pub struct Coefficients {
     pub r: f64,
 }
 
+/// The coefficient a request means when it names none: N, the angle
+/// random walk, the figure a gyro's datasheet leads with.
+pub const DEFAULT_TERM: Term = Term::N;
+
 /// One of the five terms, in model order (short tau to long tau).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Term {

@@ -18,7 +18,7 @@ pub mod weighting;
 
 use serde::{Deserialize, Serialize};
 
-pub use coefficients::{Coefficients, Term};
+pub use coefficients::{Coefficients, DEFAULT_TERM, Term};
 pub use nnls::{NnlsError, NnlsSolution, nnls};
 pub use readoff::{ReadOff, read_off};
 pub use weighting::Weighting;

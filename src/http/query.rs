@@ -8,8 +8,8 @@ use super::params::Query;
 use super::problem::ApiError;
 use crate::allan::TauText;
 use crate::chart::Size;
-use crate::fit::Term;
-use crate::grey::{DEFAULT_HORIZON, Model};
+use crate::fit::{DEFAULT_TERM, Term};
+use crate::grey::Model;
 use crate::serial::Serial;
 use crate::service::fleet::FleetQuery;
 use crate::service::forecast::{CACHED_HORIZON, ForecastQuery};
@@ -40,16 +40,16 @@ impl EndpointQuery for NoQuery {
     }
 }
 
-/// `coef`: one of Q, N, B, K, R (default N).
+/// `coef`: one of Q, N, B, K, R (default [`DEFAULT_TERM`]).
 fn term(q: &Query) -> Result<Term, ApiError> {
     Ok(q.parsed::<Term>("coef", "one of Q, N, B, K, R")?
-        .unwrap_or(Term::N))
+        .unwrap_or(DEFAULT_TERM))
 }
 
-/// `model`: classic or improved (default classic).
+/// `model`: classic or improved (default [`Model::default`]).
 fn model(q: &Query) -> Result<Model, ApiError> {
     Ok(q.parsed::<Model>("model", "classic or improved")?
-        .unwrap_or(Model::Classic))
+        .unwrap_or_default())
 }
 
 fn axis(q: &Query) -> Option<String> {
@@ -88,13 +88,16 @@ impl EndpointQuery for HistoryQuery {
 impl EndpointQuery for ForecastQuery {
     const NAMES: &'static [&'static str] = &["axis", "coef", "model", "horizon", "holdout", "last"];
     fn read(q: &Query) -> Result<Self, ApiError> {
+        let d = ForecastQuery::default();
         Ok(ForecastQuery {
             term: term(q)?,
             model: model(q)?,
             horizon: q
                 .integer("horizon", 0, 1000)?
-                .map_or(DEFAULT_HORIZON, |v| v as usize),
-            holdout: q.integer("holdout", 0, 100_000)?.unwrap_or(0) as usize,
+                .map_or(d.horizon, |v| v as usize),
+            holdout: q
+                .integer("holdout", 0, 100_000)?
+                .map_or(d.holdout, |v| v as usize),
             last: q.integer("last", 4, 1_000_000)?.map(|v| v as usize),
             axis: axis(q),
         })
@@ -158,11 +161,12 @@ impl EndpointQuery for FramesChartQuery {
 impl EndpointQuery for FleetQuery {
     const NAMES: &'static [&'static str] = &["coef", "axis", "horizon", "threshold", "model"];
     fn read(q: &Query) -> Result<Self, ApiError> {
+        let d = FleetQuery::default();
         Ok(FleetQuery {
             term: term(q)?,
             horizon: q
                 .integer("horizon", 1, CACHED_HORIZON as i64)?
-                .map_or(DEFAULT_HORIZON, |v| v as usize),
+                .map_or(d.horizon, |v| v as usize),
             threshold: q.number("threshold")?,
             model: model(q)?,
             axis: axis(q),
@@ -233,7 +237,7 @@ mod tests {
     fn defaults_come_from_the_request_types() {
         let f = ForecastQuery::parse(None).unwrap();
         assert_eq!(f, ForecastQuery::default());
-        assert_eq!(f.horizon, DEFAULT_HORIZON);
+        assert_eq!(f.horizon, crate::grey::DEFAULT_HORIZON);
         assert_eq!(FleetQuery::parse(None).unwrap(), FleetQuery::default());
         let r = Reanalysis::parse(Some("frame_s=30&taus=octave")).unwrap();
         assert_eq!(r.frame_s, Some(30.0));

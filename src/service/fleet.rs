@@ -6,7 +6,7 @@
 
 use std::cmp::Ordering;
 
-use crate::fit::Term;
+use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::{DEFAULT_HORIZON, Model};
 use crate::storage::{FleetRow, Store};
 
@@ -28,8 +28,8 @@ pub struct FleetQuery {
 impl Default for FleetQuery {
     fn default() -> Self {
         FleetQuery {
-            term: Term::N,
-            model: Model::Classic,
+            term: DEFAULT_TERM,
+            model: Model::default(),
             axis: None,
             horizon: DEFAULT_HORIZON,
             threshold: None,

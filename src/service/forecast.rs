@@ -3,7 +3,7 @@
 //! of both models' forecasts per axis and coefficient that every finished
 //! job, deletion and reanalysis refreshes for the fleet view.
 
-use crate::fit::Term;
+use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, Model};
 use crate::serial::Serial;
 use crate::storage::{FramePoint, Store, StoreError, StoredForecast};
@@ -33,8 +33,8 @@ impl Default for ForecastQuery {
     fn default() -> Self {
         ForecastQuery {
             axis: None,
-            term: Term::N,
-            model: Model::Classic,
+            term: DEFAULT_TERM,
+            model: Model::default(),
             horizon: DEFAULT_HORIZON,
             holdout: 0,
             last: None,
