@@ -247,3 +247,87 @@ fn spec_round_trips_through_json() {
     let back: NoiseSpec = serde_json::from_str(&text).unwrap();
     assert_eq!(back, s);
 }
+
+/// Beyond the five terms: the simulated Gauss-Markov noise and sinusoid
+/// have the Allan variance their closed forms give (IEEE Std 952 Annex C
+/// for exponentially correlated noise), within the estimate's own spread.
+#[test]
+fn gauss_markov_and_sine_follow_their_closed_form_allan_variance() {
+    use gyrocast::simulate::Extras;
+    use gyrocast::simulate::extras::{GaussMarkov, Sine, gauss_markov_avar, sine_avar};
+    let fs = 50.0;
+    let n = 1_000_000; // 20 000 s
+    let silent = spec(0.0, 0.0, 0.0, 0.0, 0.0);
+    let g = GaussMarkov {
+        sigma_dph: 4.0,
+        tau_c_s: 20.0,
+    };
+    let s = Sine {
+        amplitude_dph: 2.0,
+        period_s: 37.0,
+    };
+    let taus = [0.2, 1.0, 5.0, 20.0, 60.0, 200.0];
+    for (extras, theory) in [
+        (
+            Extras {
+                gauss_markov: Some(g),
+                ..Extras::default()
+            },
+            Box::new(move |t: f64| gauss_markov_avar(&g, t)) as Box<dyn Fn(f64) -> f64>,
+        ),
+        (
+            Extras {
+                sine: Some(s),
+                ..Extras::default()
+            },
+            Box::new(move |t: f64| sine_avar(&s, t)),
+        ),
+    ] {
+        let mut rate = simulate_rate_dph(&silent, fs, n, 11).unwrap();
+        extras.apply(&mut rate, fs, 11).unwrap();
+        let ms: Vec<usize> = taus.iter().map(|t| (t * fs).round() as usize).collect();
+        let curve = oadev_curve(Series::Rate(&rate), 1.0 / fs, &ms).unwrap();
+        for (i, &tau) in taus.iter().enumerate() {
+            let measured = curve.adev[i] * curve.adev[i];
+            let expected = theory(tau);
+            // The sinusoid is deterministic; the correlated noise's AVAR
+            // estimate has a relative spread of about sqrt(2 / edf).
+            let tol = 0.02 + 3.0 * (2.0 / curve.edf[i]).sqrt();
+            assert!(
+                (measured / expected - 1.0).abs() < tol,
+                "{extras:?} tau {tau}: AVAR {measured} vs {expected} (tol {tol})"
+            );
+        }
+    }
+}
+
+/// Coarse output quantization (an ADIS-like 0.05 deg/s step) leaves every
+/// sample on the grid and adds white noise of about step^2 / 12 per sample.
+#[test]
+fn output_quantization_puts_samples_on_the_step_grid() {
+    use gyrocast::simulate::Extras;
+    let fs = 100.0;
+    let step = 0.05 * 3600.0; // deg/h
+    let mut rate = simulate_rate_dph(&spec(0.0, 0.3, 0.0, 0.0, 0.0), fs, 200_000, 5).unwrap();
+    let before = rate.clone();
+    Extras {
+        quantize_dph: Some(step),
+        ..Extras::default()
+    }
+    .apply(&mut rate, fs, 5)
+    .unwrap();
+    assert!(
+        rate.iter()
+            .all(|v| ((v / step) - (v / step).round()).abs() < 1e-9)
+    );
+    let err_var = rate
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / rate.len() as f64;
+    assert!(
+        (err_var / (step * step / 12.0) - 1.0).abs() < 0.05,
+        "rounding error variance {err_var}"
+    );
+}

@@ -1,5 +1,7 @@
 //! `gyrocast simulate`: writes a recording of simulated IEEE Std 952 noise
-//! and prints the true coefficients as JSON.
+//! and prints the true coefficients as JSON; flags add what real gyros
+//! have beyond the five terms (correlated noise, a sinusoid, filtering,
+//! coarse quantization).
 
 use std::path::PathBuf;
 
@@ -10,7 +12,7 @@ use serde::Serialize;
 use super::{CliError, input, print_json, progress};
 use crate::fit::Coefficients;
 use crate::recording::{EncodeOptions, Format, InputKind, Unit, encode};
-use crate::simulate::{Drift, DriftSpec, NoiseSpec, simulate_rate_dph};
+use crate::simulate::{Drift, DriftSpec, Extras, GaussMarkov, NoiseSpec, Sine, simulate_rate_dph};
 
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
@@ -63,6 +65,21 @@ pub struct SimulateArgs {
     /// Write a time column `t` (s) first (CSV only).
     #[arg(long)]
     pub time_column: bool,
+    /// Add exponentially correlated (first-order Gauss-Markov) rate noise:
+    /// SIGMA:TAU_C, its standard deviation in deg/h and correlation time in s.
+    #[arg(long, value_name = "SIGMA:TAU_C")]
+    pub gauss_markov: Option<String>,
+    /// Add a sinusoidal rate: AMPLITUDE:PERIOD, in deg/h and s.
+    #[arg(long, value_name = "AMPLITUDE:PERIOD")]
+    pub sine: Option<String>,
+    /// Pass the output through a first-order low-pass filter with this
+    /// cut-off, Hz.
+    #[arg(long, value_name = "HZ")]
+    pub lowpass_hz: Option<f64>,
+    /// Round the output rate to steps of this size, in the written unit
+    /// (e.g. 0.05 for 0.05 deg/s steps; --input rate only).
+    #[arg(long, value_name = "STEP")]
+    pub quantize: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -78,6 +95,9 @@ struct Summary<'a> {
     axes: &'a [String],
     seed: u64,
     truth: &'a NoiseSpec,
+    /// What was added beyond the five terms (absent when nothing was).
+    #[serde(skip_serializing_if = "Extras::is_none")]
+    beyond_ieee952: Extras,
     units: [(&'static str, &'static str); 5],
 }
 
@@ -119,6 +139,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     for d in &args.drift {
         parse_drift(d, &mut spec.drift)?;
     }
+    let extras = extras(args, kind, unit)?;
     // One step per axis simulated, one for encoding, one for writing.
     let bar = progress::bar(args.axes.len() as u64 + 2, "simulating");
     let axes: Vec<(String, Vec<f64>)> = args
@@ -126,7 +147,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         .par_iter()
         .enumerate()
         .map(|(i, name)| {
-            let axis = simulate_rate_dph(&spec, rate, n_samples, args.seed.wrapping_add(i as u64))
+            let seed = args.seed.wrapping_add(i as u64);
+            let axis = simulate_rate_dph(&spec, rate, n_samples, seed)
+                .and_then(|mut v| extras.apply(&mut v, rate, seed).map(|()| v))
                 .map(|v| (name.clone(), v));
             bar.inc(1);
             axis
@@ -164,6 +187,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         axes: &args.axes,
         seed: args.seed,
         truth: &spec,
+        beyond_ieee952: extras,
         units: [
             ("Q", "arcsec"),
             ("N", "deg/sqrt(h)"),
@@ -172,6 +196,52 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             ("R", "deg/h^2"),
         ],
     })
+}
+
+/// The effects beyond the five terms the flags ask for.
+fn extras(args: &SimulateArgs, kind: InputKind, unit: Unit) -> Result<Extras, CliError> {
+    let pair = |flag: &'static str, text: &str| -> Result<(f64, f64), CliError> {
+        let bad = || CliError::Flag {
+            flag,
+            message: format!("{text:?}: expected two numbers as A:B"),
+        };
+        let (a, b) = text.split_once(':').ok_or_else(bad)?;
+        Ok((
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        ))
+    };
+    let quantize_dph = match args.quantize {
+        None => None,
+        Some(step) if kind == InputKind::Rate => Some(step * unit.to_internal()),
+        Some(_) => {
+            return Err(CliError::Flag {
+                flag: "quantize",
+                message: "quantizes a rate output: use it with --input rate".into(),
+            });
+        }
+    };
+    let extras = Extras {
+        gauss_markov: args
+            .gauss_markov
+            .as_deref()
+            .map(|t| pair("gauss-markov", t))
+            .transpose()?
+            .map(|(sigma_dph, tau_c_s)| GaussMarkov { sigma_dph, tau_c_s }),
+        sine: args
+            .sine
+            .as_deref()
+            .map(|t| pair("sine", t))
+            .transpose()?
+            .map(|(amplitude_dph, period_s)| Sine {
+                amplitude_dph,
+                period_s,
+            }),
+        lowpass_hz: args.lowpass_hz,
+        quantize_dph,
+    };
+    extras.validate()?;
+    Ok(extras)
 }
 
 /// Parses `COEF=linear:END` or `COEF=steps:EVERY_S:FACTOR` into `drift`.

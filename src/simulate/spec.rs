@@ -61,6 +61,8 @@ pub enum SimulateError {
         name: &'static str,
         reason: &'static str,
     },
+    #[error("{name} must be finite and > 0, got {value}")]
+    InvalidExtra { name: &'static str, value: f64 },
     #[error("sample_rate_hz must be finite and > 0, got {0}")]
     InvalidSampleRate(f64),
     #[error("n_samples must be >= 2, got {0}")]
