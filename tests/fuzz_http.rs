@@ -84,10 +84,19 @@ fn hostile() -> impl Strategy<Value = String> {
     ]
 }
 
+/// A hostile value for a path segment. "." and ".." are left out: URL
+/// clients resolve dot segments before sending (RFC 3986 section 5.2.4),
+/// so such a request reaches another route than the one under test.
+fn hostile_segment() -> impl Strategy<Value = String> {
+    hostile().prop_filter("a dot segment is resolved by the client", |s| {
+        s != "." && s != ".."
+    })
+}
+
 /// (route template, concrete path, query parameter names it takes)
 fn route() -> impl Strategy<Value = (&'static str, String, &'static [&'static str])> {
-    let serial = prop_oneof![Just("SN-1".to_string()), hostile()];
-    let id = prop_oneof![Just("1".to_string()), hostile()];
+    let serial = prop_oneof![Just("SN-1".to_string()), hostile_segment()];
+    let id = prop_oneof![Just("1".to_string()), hostile_segment()];
     (0usize..9, serial, id).prop_map(|(r, serial, id)| {
         let s = encode(&serial);
         let i = encode(&id);
@@ -195,7 +204,7 @@ proptest! {
 
     #[test]
     fn hostile_upload_parameters_get_documented_answers(
-        serial in prop_oneof![Just("SN-2".to_string()), hostile()],
+        serial in prop_oneof![Just("SN-2".to_string()), hostile_segment()],
         values in proptest::collection::vec(hostile(), 0..9),
         content_type in prop_oneof![
             Just("text/csv"), Just("application/octet-stream"), Just("application/json"), Just("text/csv; charset=latin-1"), Just("multipart/form-data; boundary=x")
