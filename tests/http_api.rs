@@ -637,7 +637,21 @@ async fn fleet_and_gyro_list_show_the_uploaded_gyro() {
     let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
-    let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
+    // The worker refreshes the forecast cache that the fleet reads just
+    // after it marks the job succeeded: wait for it, within JOB_WAIT.
+    let deadline = std::time::Instant::now() + JOB_WAIT;
+    let fleet = loop {
+        let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
+        let rows = fleet["rows"].as_array().unwrap();
+        let all = AXES.iter().all(|axis| {
+            rows.iter()
+                .any(|r| r["serial"] == "GYRO-A" && r["axis"] == *axis)
+        });
+        if all || std::time::Instant::now() > deadline {
+            break fleet;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
     let rows = fleet["rows"].as_array().unwrap();
     for axis in AXES {
         assert!(
