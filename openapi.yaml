@@ -643,12 +643,21 @@ paths:
       description: |
         Queues one job per run, all in a new batch, with new analysis
         parameters (each run keeps its own `frame_s` unless one is given).
+        With `outdated=true`, only the runs an older analysis method
+        produced (and no job is analysing again); when there are none, the
+        answer is 200 with no batch.
         Takes no body. Frames start at whole samples: `step_s` below one
         sample period is 400, and so is a layout over 100 000 frames per
         axis or 300 000 per run (the detail names the count). The jobs count
         against the queue limit like uploads (503 or 422).
       parameters:
         - $ref: '#/components/parameters/Serial'
+        - name: outdated
+          in: query
+          description: Only the runs an older analysis method produced.
+          schema:
+            type: boolean
+            default: false
         - name: frame_s
           in: query
           description: Frame length, s (positive; at least 64 samples and at most the run).
@@ -686,6 +695,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ReanalyzeAccepted'
+        '200':
+          description: No run needed analysing again.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/NothingToReanalyze'
         '400':
           $ref: '#/components/responses/BadParameter'
         '404':
@@ -699,6 +714,73 @@ paths:
         '507':
           $ref: '#/components/responses/InsufficientStorage'
 
+  /v1/reanalyze-outdated:
+    post:
+      tags: [gyros]
+      operationId: reanalyzeOutdated
+      summary: Analyse again every run an older method produced
+      description: |
+        Every stored result says which analysis method produced it. This
+        queues one job per run, of any gyro, whose stored analysis an older
+        method than this server's produced and that no job is analysing
+        again, all in one batch, so that no coefficient history mixes
+        methods. Takes no body; the frame parameters are those of
+        `/v1/gyros/{serial}/reanalyze`. When every run is current, the
+        answer is 200 with no batch.
+      parameters:
+        - name: frame_s
+          in: query
+          description: Frame length, s (positive; at least 64 samples and at most the run).
+          schema:
+            type: number
+            exclusiveMinimum: 0
+        - name: step_s
+          in: query
+          description: Step between frame starts, s (at least one sample period; default frame_s, i.e. no overlap).
+          schema:
+            type: number
+            exclusiveMinimum: 0
+        - name: taus
+          in: query
+          description: 'Averaging times: `octave`, `decade`, `log:N` (N per decade, 1 to 1000) or a comma-separated list of seconds such as `0.1,1,10`.'
+          schema:
+            type: string
+            pattern: '^(octave|decade|log:([1-9][0-9]{0,2}|1000)|[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?(,[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?)*)$'
+      responses:
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '202':
+          description: The jobs are queued.
+          headers:
+            Location:
+              description: The batch to poll.
+              schema:
+                type: string
+                pattern: '^/v1/batches/[1-9][0-9]*$'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReanalyzeAccepted'
+        '200':
+          description: No run needed analysing again.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/NothingToReanalyze'
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '422':
+          $ref: '#/components/responses/BadData'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+        '507':
+          $ref: '#/components/responses/InsufficientStorage'
   /v1/runs/{id}:
     get:
       tags: [runs]
@@ -1502,18 +1584,43 @@ components:
     # ------------------------------------------------------------ coefficients
     Coefficients:
       type: object
-      description: IEEE Std 952 coefficients in practical units.
+      description: IEEE Std 952 coefficients in practical units; null for a term the data do not resolve (the analysis says why in `unresolved` and `warnings`), never 0.
       required: [Q, N, B, K, R]
       properties:
-        Q: {type: number, description: 'Quantization noise, arcsec.'}
-        N: {type: number, description: 'Angle random walk, deg/sqrt(h).'}
-        B: {type: number, description: 'Bias instability, deg/h.'}
-        K: {type: number, description: 'Rate random walk, deg/h/sqrt(h).'}
-        R: {type: number, description: 'Rate ramp, deg/h^2.'}
+        Q: {$ref: '#/components/schemas/NullableNumber', description: 'Quantization noise, arcsec.'}
+        N: {$ref: '#/components/schemas/NullableNumber', description: 'Angle random walk, deg/sqrt(h).'}
+        B: {$ref: '#/components/schemas/NullableNumber', description: 'Bias instability, deg/h.'}
+        K: {$ref: '#/components/schemas/NullableNumber', description: 'Rate random walk, deg/h/sqrt(h).'}
+        R: {$ref: '#/components/schemas/NullableNumber', description: 'Rate ramp, deg/h^2.'}
+      additionalProperties: false
+    Intervals:
+      type: object
+      description: 68.3 % intervals [low, high] of the resolved terms, in each term's unit (Q arcsec, N deg/sqrt(h), B deg/h, K deg/h/sqrt(h), R deg/h^2). An unresolved term has none.
+      properties:
+        Q: {$ref: '#/components/schemas/Interval'}
+        N: {$ref: '#/components/schemas/Interval'}
+        B: {$ref: '#/components/schemas/Interval'}
+        K: {$ref: '#/components/schemas/Interval'}
+        R: {$ref: '#/components/schemas/Interval'}
+      additionalProperties: false
+    Interval:
+      type: array
+      items: {type: number, minimum: 0}
+      minItems: 2
+      maxItems: 2
+    Unresolved:
+      type: object
+      description: 'Why each requested term is not resolved, e.g. "B not resolved: it dominates the curve nowhere in 0.002 to 10 s ...".'
+      properties:
+        Q: {type: string}
+        N: {type: string}
+        B: {type: string}
+        K: {type: string}
+        R: {type: string}
       additionalProperties: false
     NullableCoefficients:
       type: object
-      description: One-sigma standard errors of the coefficients, same units; null for terms fitted as zero or not fitted.
+      description: One-sigma standard errors of the coefficients, same units; null for terms that are not resolved.
       required: [Q, N, B, K, R]
       properties:
         Q: {$ref: '#/components/schemas/NullableNumber', description: 'arcsec'}
@@ -1704,7 +1811,7 @@ components:
     # -------------------------------------------------------------------- runs
     Run:
       type: object
-      required: [id, serial, label, sample_rate_hz, n_samples, duration_s, axes, input, unit, format, scale, frame_s, sha256, body_bytes, started_at, created_at, analysed, units]
+      required: [id, serial, label, sample_rate_hz, n_samples, duration_s, axes, input, unit, format, scale, frame_s, method_version, outdated, sha256, body_bytes, started_at, created_at, analysed, units]
       properties:
         id: {$ref: '#/components/schemas/Id'}
         serial: {$ref: '#/components/schemas/SerialString'}
@@ -1722,6 +1829,13 @@ components:
         format: {$ref: '#/components/schemas/Format'}
         scale: {type: number, description: Factor applied to the samples on upload.}
         frame_s: {type: number, exclusiveMinimum: 0, description: 'Frame length of the upload''s analysis, s.'}
+        method_version:
+          type: [integer, 'null']
+          minimum: 1
+          description: Version of the analysis method that produced the stored analysis; null before the first.
+        outdated:
+          type: boolean
+          description: True when an older analysis method than this server's produced the stored analysis; `POST /v1/reanalyze-outdated` analyses it again.
         sha256:
           type: string
           pattern: '^[0-9a-f]{64}$'
@@ -1799,6 +1913,13 @@ components:
         jobs:
           type: array
           items: {$ref: '#/components/schemas/Job'}
+      additionalProperties: false
+    NothingToReanalyze:
+      type: object
+      required: [batch, jobs]
+      properties:
+        batch: {type: 'null'}
+        jobs: {type: array, maxItems: 0}
       additionalProperties: false
     ReanalyzeAccepted:
       type: object
@@ -1889,7 +2010,7 @@ components:
       unevaluatedProperties: false
     HistoryPoint:
       type: object
-      required: [t, value, run_id, frame]
+      required: [t, value, run_id, frame, method_version]
       properties:
         t:
           $ref: '#/components/schemas/Time'
@@ -1897,10 +2018,12 @@ components:
         value: {type: number, description: "The coefficient, in the answer's `unit`."}
         run_id: {$ref: '#/components/schemas/Id'}
         frame: {type: integer, minimum: 0, description: Frame index within the run.}
+        method_version: {type: integer, minimum: 1, description: Version of the analysis method that produced the frame.}
       additionalProperties: false
     CoefficientHistory:
       type: object
-      required: [serial, axis, coefficient, unit, points]
+      description: Frames that did not resolve the coefficient are not points of its history.
+      required: [serial, axis, coefficient, unit, points, method_version, warnings]
       properties:
         serial: {$ref: '#/components/schemas/SerialString'}
         axis: {type: string}
@@ -1909,6 +2032,11 @@ components:
         points:
           type: array
           items: {$ref: '#/components/schemas/HistoryPoint'}
+        method_version: {type: integer, minimum: 1, description: This server's analysis method version.}
+        warnings:
+          type: array
+          items: {type: string}
+          description: Says which runs of the history an older method produced.
       additionalProperties: false
 
     # ---------------------------------------------------------------- forecast
@@ -2126,17 +2254,23 @@ components:
         k_tangent: {type: [number, 'null'], description: 'K, deg/h/sqrt(h).'}
     FitReport:
       type: object
-      required: [coefficients, std_error, selected_terms, dispersion, readoff, iterations, converged, weighting, fitted_adev, relative_residual_rms]
+      required: [coefficients, std_error, interval_68, unresolved, selected_terms, dispersion, discrepancy, readoff, iterations, converged, weighting, fitted_adev, relative_residual_rms]
       properties:
-        coefficients: {$ref: '#/components/schemas/Coefficients'}
+        coefficients:
+          $ref: '#/components/schemas/Coefficients'
+          description: The coefficients to quote, from the weighted five-term fit.
         std_error:
           anyOf:
             - $ref: '#/components/schemas/NullableCoefficients'
             - type: 'null'
+        interval_68: {$ref: '#/components/schemas/Intervals'}
+        unresolved: {$ref: '#/components/schemas/Unresolved'}
         selected_terms:
           type: array
           items: {$ref: '#/components/schemas/Term'}
+          description: Terms kept in the fitted model (a kept term may still be unresolved).
         dispersion: {type: number, description: Variance inflation for correlated points.}
+        discrepancy: {type: number, minimum: 0, description: 'Relative model discrepancy delta (dimensionless; 0 when the curve passes the goodness-of-fit test): added in quadrature to every point''s relative scatter in the weights and the standard errors.'}
         readoff: {$ref: '#/components/schemas/ReadOff'}
         iterations: {type: integer, minimum: 0}
         converged: {type: boolean}
@@ -2145,13 +2279,22 @@ components:
         relative_residual_rms: {$ref: '#/components/schemas/NullableNumber'}
     FrameReport:
       type: object
-      required: [index, start_s, end_s, centre_s, coefficients]
+      required: [index, start_s, end_s, centre_s, coefficients, std_error, interval_68, selected_terms, unresolved]
       properties:
         index: {type: integer, minimum: 0}
         start_s: {type: number, description: 'Start from the run start, s.'}
         end_s: {type: number, description: 'End, s.'}
         centre_s: {type: number, description: 'Centre, s.'}
         coefficients: {$ref: '#/components/schemas/Coefficients'}
+        std_error:
+          anyOf:
+            - $ref: '#/components/schemas/NullableCoefficients'
+            - type: 'null'
+        interval_68: {$ref: '#/components/schemas/Intervals'}
+        selected_terms:
+          type: array
+          items: {$ref: '#/components/schemas/Term'}
+        unresolved: {$ref: '#/components/schemas/Unresolved'}
     AxisReport:
       type: object
       required: [name, allan, coefficients, fit, frames]
@@ -2166,8 +2309,20 @@ components:
     AnalysisReport:
       type: object
       description: The analysis of one run, as `gyrocast analyze` prints it.
-      required: [sample_rate_hz, n_samples, duration_s, input, units, frame_s, step_s, axes]
+      required: [method, sample_rate_hz, n_samples, duration_s, input, units, labels, frame_s, step_s, axes, warnings]
       properties:
+        method:
+          type: object
+          description: The analysis method that produced every number of the report.
+          required: [version, name]
+          properties:
+            version: {type: integer, minimum: 1}
+            name: {type: string}
+          additionalProperties: false
+        warnings:
+          type: array
+          items: {type: string}
+          description: What the analysis could not do and why, e.g. which terms are not resolved.
         sample_rate_hz: {type: number, exclusiveMinimum: 0, description: Hz.}
         n_samples: {type: integer, minimum: 1}
         duration_s: {type: number, description: s.}
@@ -2181,6 +2336,10 @@ components:
           type: object
           description: The unit of every number of the report, by field name.
           required: [sample_rate_hz, duration_s, tau_s, adev, Q, N, B, K, R, frame_s]
+          additionalProperties: {type: string}
+        labels:
+          type: object
+          description: What each of the N values of the report is, by field path, so that an engineer knows which to quote (`fit.coefficients.N`).
           additionalProperties: {type: string}
         frame_s: {type: number, exclusiveMinimum: 0, description: 'Frame length, s.'}
         step_s: {type: number, exclusiveMinimum: 0, description: 'Step between frame starts, s.'}

@@ -54,13 +54,27 @@ fn noise_free_curve_is_recovered_exactly() {
         };
         let report = fit_ieee952(&input, &params).unwrap();
         assert!(report.converged, "{weighting:?}");
+        // The fitted model is exact in every term ...
+        let model = gyrocast::fit::model::from_squared_internal(&report.model_x);
         for t in Term::ALL {
-            let (got, want) = (report.coefficients.get(t), c.get(t));
+            let (got, want) = (model.get(t), c.get(t));
             assert!(
                 (got / want - 1.0).abs() < 1e-6,
                 "{weighting:?} {}: {got} vs {want}",
                 t.name()
             );
+            // ... and a reported coefficient is either that value or, when
+            // the stated scatter does not resolve it, null with a reason.
+            let reported = report.coefficients.get(t);
+            if reported.is_nan() {
+                assert!(
+                    report.unresolved.contains_key(&t),
+                    "{weighting:?} {t:?}: {:?}",
+                    report.unresolved
+                );
+            } else {
+                assert!((reported / want - 1.0).abs() < 1e-6);
+            }
         }
         assert!(report.relative_residual_rms < 1e-9);
     }
@@ -87,15 +101,29 @@ fn absent_terms_come_out_zero_and_masked_terms_stay_zero() {
     };
     let report = fit_ieee952(&input, &FitParams::default()).unwrap();
     assert!((report.coefficients.n / 0.2 - 1.0).abs() < 1e-6);
-    assert!(report.coefficients.q < 1e-6 && report.coefficients.k < 1e-6);
+    // Absent terms are not resolved: null (NaN), with the reason, never 0.
+    assert!(report.coefficients.q.is_nan() && report.coefficients.k.is_nan());
+    for t in [Term::Q, Term::K] {
+        let reason = &report.unresolved[&t];
+        assert!(
+            reason.starts_with(&format!("{} not resolved: ", t.name())),
+            "{reason}"
+        );
+    }
+    assert!(!report.unresolved.contains_key(&Term::N));
     let se = report.std_error.unwrap();
     assert!(se.n > 0.0 && se.n.is_finite());
+    assert!(se.q.is_nan() && se.k.is_nan());
+    let [lo, hi] = report.interval_68[&Term::N];
+    assert!(lo < 0.2 && 0.2 < hi, "{lo} {hi}");
     let params = FitParams {
         terms: [false, true, false, false, false],
         ..FitParams::default()
     };
     let only_n = fit_ieee952(&input, &params).unwrap();
-    assert_eq!(only_n.coefficients.b, 0.0);
+    // A term not asked for is not reported, and needs no reason.
+    assert!(only_n.coefficients.b.is_nan());
+    assert!(only_n.unresolved.is_empty(), "{:?}", only_n.unresolved);
     assert!(only_n.coefficients.n > 0.2);
 }
 

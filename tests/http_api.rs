@@ -499,9 +499,22 @@ async fn history_equals_the_cli_frame_coefficients() {
             assert_eq!(h["axis"], *axis);
             assert_eq!(h["coefficient"], coef);
             let points = h["points"].as_array().unwrap();
-            assert_eq!(points.len(), 12, "{axis} {coef}");
+            // The history holds the frames that resolve the coefficient:
+            // an unresolved one is null in the analysis, not a 0 point.
+            let resolved: Vec<&Value> = frames
+                .iter()
+                .filter(|f| !f["coefficients"][coef].is_null())
+                .collect();
+            assert_eq!(points.len(), resolved.len(), "{axis} {coef}");
+            if coef == "N" {
+                assert!(
+                    points.len() >= 10,
+                    "{axis} N: {} of 12 frames",
+                    points.len()
+                );
+            }
             let mut last_t = f64::NEG_INFINITY;
-            for (p, f) in points.iter().zip(frames) {
+            for (p, f) in points.iter().zip(resolved) {
                 let t = time::OffsetDateTime::parse(
                     p["t"].as_str().unwrap(),
                     &time::format_description::well_known::Rfc3339,
@@ -563,6 +576,9 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
             if series.iter().any(|v| *v <= 0.0) {
                 continue; // the service shifts such series to positive values first
             }
+            if series.len() < holdout + 4 {
+                continue; // too few frames resolve the term for a GM(1,1)
+            }
             positive_series += 1;
             let fc = get_ok(
                 &app,
@@ -598,7 +614,7 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
             assert_eq!(v["grade"], grade(got_c));
             assert_eq!(fc["forecast"].as_array().unwrap().len(), 5);
             assert_eq!(fc["forecast_t"].as_array().unwrap().len(), 5);
-            assert_eq!(fc["series"].as_array().unwrap().len(), 12);
+            assert_eq!(fc["series"].as_array().unwrap().len(), series.len());
         }
     }
     assert!(positive_series >= 3, "at least N on every axis is positive");
@@ -637,21 +653,7 @@ async fn fleet_and_gyro_list_show_the_uploaded_gyro() {
     let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
-    // The worker refreshes the forecast cache that the fleet reads just
-    // after it marks the job succeeded: wait for it, within JOB_WAIT.
-    let deadline = std::time::Instant::now() + JOB_WAIT;
-    let fleet = loop {
-        let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
-        let rows = fleet["rows"].as_array().unwrap();
-        let all = AXES.iter().all(|axis| {
-            rows.iter()
-                .any(|r| r["serial"] == "GYRO-A" && r["axis"] == *axis)
-        });
-        if all || std::time::Instant::now() > deadline {
-            break fleet;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
     let rows = fleet["rows"].as_array().unwrap();
     for axis in AXES {
         assert!(
@@ -687,11 +689,14 @@ async fn gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404() {
         assert_eq!(ax["run_frame"], 11);
         let last = &cli["axes"][ai]["frames"][11]["coefficients"];
         for coef in COEFS {
-            assert!(close(
-                ax["coefficients"][coef].as_f64().unwrap(),
-                last[coef].as_f64().unwrap(),
-                1e-9
-            ));
+            match last[coef].as_f64() {
+                Some(want) => assert!(close(
+                    ax["coefficients"][coef].as_f64().unwrap(),
+                    want,
+                    1e-9
+                )),
+                None => assert!(ax["coefficients"][coef].is_null(), "{ax}"),
+            }
         }
     }
     let (status, missing) = get_checked(&app, "/v1/gyros/{serial}", "/v1/gyros/NOPE").await;
@@ -764,22 +769,28 @@ async fn reanalysis_makes_one_job_per_run_and_replaces_the_history() {
         let analysis = common::api::get_json(&app, &format!("/v1/runs/{r}/analysis")).await;
         assert_eq!(analysis["frame_s"], 10.0);
     }
-    for axis in AXES {
+    for (ai, axis) in AXES.iter().enumerate() {
         let h = history(&app, "GYRO-B", axis, "N").await;
         let points = h["points"].as_array().unwrap();
-        assert_eq!(
-            points.len(),
-            24,
-            "{axis}: 2 runs x 12 frames of 10 s, not duplicated"
-        );
+        // 2 runs x 12 frames of 10 s, not duplicated: exactly the frames
+        // of the new analyses that resolve N.
         for r in &b_runs {
+            let analysis = common::api::get_json(&app, &format!("/v1/runs/{r}/analysis")).await;
+            let stored = analysis["axes"][ai]["frames"].as_array().unwrap();
+            assert_eq!(stored.len(), 12);
+            let want: Vec<i64> = stored
+                .iter()
+                .filter(|f| !f["coefficients"]["N"].is_null())
+                .map(|f| f["index"].as_i64().unwrap())
+                .collect();
+            assert!(want.len() >= 10, "{axis}: N resolved in {want:?}");
             let mut frames: Vec<i64> = points
                 .iter()
                 .filter(|p| p["run_id"] == *r)
                 .map(|p| p["frame"].as_i64().unwrap())
                 .collect();
             frames.sort();
-            assert_eq!(frames, (0..12).collect::<Vec<_>>());
+            assert_eq!(frames, want, "{axis}");
         }
     }
     app.stop().await;
@@ -801,7 +812,8 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
     assert_eq!(status, StatusCode::NOT_FOUND);
     let h = history(&app, "GYRO-B", "x", "N").await;
     let points = h["points"].as_array().unwrap();
-    assert_eq!(points.len(), 12);
+    // The remaining run's 12 frames, less any that do not resolve N.
+    assert!((10..=12).contains(&points.len()), "{h}");
     assert!(points.iter().all(|p| p["run_id"] == b_runs[1]));
     let series = history_values(&h);
     let (a, _, _) = gm11(&series, 0);

@@ -378,7 +378,7 @@ async fn every_route_answers_as_documented() {
         "improved forecast",
     );
     expect(
-        &c.get(fc, "/v1/gyros/SN1/forecast?coef=Q&last=6&horizon=0")
+        &c.get(fc, "/v1/gyros/SN1/forecast?coef=N&last=6&horizon=0")
             .await,
         200,
         "short forecast",
@@ -501,6 +501,21 @@ async fn every_route_answers_as_documented() {
     );
 
     // ---- reanalysis, cancellation, deletion
+    // Every run is current: nothing to analyse again, for the fleet or SN1.
+    let none = c
+        .post(
+            "/v1/reanalyze-outdated",
+            "/v1/reanalyze-outdated?frame_s=20",
+        )
+        .await;
+    expect(&none, 200, "reanalyze outdated");
+    let none = c
+        .post(
+            "/v1/gyros/{serial}/reanalyze",
+            "/v1/gyros/SN1/reanalyze?outdated=true",
+        )
+        .await;
+    expect(&none, 200, "reanalyze outdated of one gyro");
     let re = c
         .post(
             "/v1/gyros/{serial}/reanalyze",
@@ -580,6 +595,16 @@ async fn every_route_answers_as_documented() {
             "POST",
             "/v1/gyros/{serial}/reanalyze",
             "/v1/gyros/SN1/reanalyze?taus=sometimes",
+        ),
+        (
+            "POST",
+            "/v1/gyros/{serial}/reanalyze",
+            "/v1/gyros/SN1/reanalyze?outdated=yes",
+        ),
+        (
+            "POST",
+            "/v1/reanalyze-outdated",
+            "/v1/reanalyze-outdated?outdated=true",
         ),
         ("GET", "/v1/runs/{id}", "/v1/runs/abc"),
         ("DELETE", "/v1/runs/{id}", "/v1/runs/0"),

@@ -19,7 +19,9 @@ pub use confidence::{CONFIDENCE_68, chi2_bounds};
 pub use curve::{AllanCurve, adev_curve, oadev_curve};
 pub use deviation::{Series, adev, mdev, oadev, phase_from_rate};
 pub use edf::greenhall_edf;
-pub use noise_id::{NoiseEstimate, NoiseIdMethod, identify_noise, identify_noise_detailed};
+pub use noise_id::{
+    MIN_LAG1_POINTS, NoiseEstimate, NoiseIdMethod, identify_noise, identify_noise_detailed,
+};
 pub use taus::{TauSpec, TauText, averaging_factors};
 
 /// Errors of the Allan-deviation module; each names the offending parameter.

@@ -5,7 +5,9 @@
 //!
 //! Pure: a [`Recording`] goes in, an [`AnalysisReport`] comes out.
 
+mod bands;
 mod frames;
+pub mod method;
 mod report;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -164,6 +166,7 @@ pub fn analyze(
             }
         }
     }
+    warnings.extend(report::unresolved_warnings(&axes));
     Ok(AnalysisReport::new(rec, params, axes, warnings))
 }
 
@@ -242,20 +245,14 @@ fn run_task(
             };
             let fit = fit::fit_ieee952_with_edfs(&input, &params.fit, &shared.term_edfs)
                 .map_err(fit_err)?;
-            Outcome::Frame(FrameReport {
-                index: f.index,
-                start_s: f.start_s,
-                end_s: f.end_s,
-                centre_s: f.centre_s(),
-                coefficients: fit.coefficients,
-            })
+            Outcome::Frame(FrameReport::new(&f, fit))
         }
         None => {
             let fit_ms = allan::averaging_factors(&fit_grid, n_phase, tau0).map_err(allan_err)?;
             let fit_curve = allan::oadev_curve(series, tau0, &fit_ms).map_err(allan_err)?;
             let fit = fit::fit_ieee952(&FitInput::from_curve(&fit_curve), &params.fit)
                 .map_err(fit_err)?;
-            let curve = if params.taus == fit_grid {
+            let mut curve = if params.taus == fit_grid {
                 fit_curve
             } else {
                 let ms = allan::averaging_factors(
@@ -266,6 +263,7 @@ fn run_task(
                 .map_err(allan_err)?;
                 allan::oadev_curve(series, tau0, &ms).map_err(allan_err)?
             };
+            bands::restrict_to_model(&mut curve, &fit.model_x);
             Outcome::Whole(Box::new((curve, fit)))
         }
     })

@@ -3,6 +3,8 @@
 //! view that reads it back ([`StoredReport`]) for the charts, the CSV
 //! exports and the webhook payloads.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Deserializer, Serialize};
 
 use super::AnalysisParams;
@@ -11,7 +13,7 @@ use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
 /// The unit of every number in a report, printed alongside it.
-pub const UNITS: [(&str, &str); 15] = [
+pub const UNITS: [(&str, &str); 22] = [
     ("sample_rate_hz", "Hz"),
     ("duration_s", "s"),
     ("tau_s", "s"),
@@ -27,6 +29,30 @@ pub const UNITS: [(&str, &str); 15] = [
     ("end_s", "s"),
     ("centre_s", "s"),
     ("frame_s", "s"),
+    ("readoff.n_at_1s", "deg/sqrt(h)"),
+    ("readoff.n_tangent", "deg/sqrt(h)"),
+    ("readoff.k_at_3s", "deg/h/sqrt(h)"),
+    ("readoff.k_tangent", "deg/h/sqrt(h)"),
+    ("readoff.b_flat_min", "deg/h"),
+    ("readoff.tau_at_min_s", "s"),
+    ("discrepancy", "1 (relative)"),
+];
+
+/// What each of the N values a report holds is, so that an engineer knows
+/// which to quote.
+pub const LABELS: [(&str, &str); 3] = [
+    (
+        "fit.coefficients.N",
+        "angle random walk from the weighted IEEE 952 fit over all taus, with std_error and interval_68: the value to quote",
+    ),
+    (
+        "fit.readoff.n_at_1s",
+        "classic read-off sigma(1 s) / 60: a cross-check, biased by every other term that is not negligible at 1 s",
+    ),
+    (
+        "fit.readoff.n_tangent",
+        "classic read-off on the slope -1/2 tangent line at 1 s: a cross-check",
+    ),
 ];
 
 #[derive(Debug, Clone, Serialize)]
@@ -37,11 +63,15 @@ pub struct InputSummary {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct AnalysisReport {
+    /// The method that produced every number below.
+    pub method: super::method::Method,
     pub sample_rate_hz: f64,
     pub n_samples: usize,
     pub duration_s: f64,
     pub input: InputSummary,
     pub units: serde_json::Map<String, serde_json::Value>,
+    /// Which number to quote: see [`LABELS`].
+    pub labels: serde_json::Map<String, serde_json::Value>,
     pub frame_s: f64,
     pub step_s: f64,
     pub axes: Vec<AxisReport>,
@@ -63,13 +93,65 @@ pub struct AxisReport {
     pub frames: Vec<FrameReport>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct FrameReport {
     pub index: usize,
     pub start_s: f64,
     pub end_s: f64,
     pub centre_s: f64,
+    /// The frame's coefficients; null for a term it does not resolve.
     pub coefficients: Coefficients,
+    /// One-sigma standard errors (null where unresolved).
+    pub std_error: Option<Coefficients>,
+    /// 68.3 % intervals of the resolved terms.
+    pub interval_68: BTreeMap<Term, [f64; 2]>,
+    /// Terms the frame's fit kept.
+    pub selected_terms: Vec<Term>,
+    /// Why each unresolved term is not resolved.
+    pub unresolved: BTreeMap<Term, String>,
+}
+
+impl FrameReport {
+    /// The report of `frame` from its fit.
+    pub fn new(frame: &super::Frame, fit: FitReport) -> Self {
+        FrameReport {
+            index: frame.index,
+            start_s: frame.start_s,
+            end_s: frame.end_s,
+            centre_s: frame.centre_s(),
+            coefficients: fit.coefficients,
+            std_error: fit.std_error,
+            interval_68: fit.interval_68,
+            selected_terms: fit.selected_terms,
+            unresolved: fit.unresolved,
+        }
+    }
+}
+
+/// One warning per axis and unresolved term: the whole run's reason, and
+/// how many frames did not resolve it (with the first such frame's reason).
+pub(super) fn unresolved_warnings(axes: &[AxisReport]) -> Vec<String> {
+    let mut out = Vec::new();
+    for axis in axes {
+        for reason in axis.fit.unresolved.values() {
+            out.push(format!("axis {}, whole run: {reason}", axis.name));
+        }
+        for term in Term::ALL {
+            let mut missing = axis.frames.iter().filter_map(|f| f.unresolved.get(&term));
+            let Some(first) = missing.next() else {
+                continue;
+            };
+            let count = 1 + missing.count();
+            out.push(format!(
+                "axis {}: {} of {} frames do not resolve {}, e.g. {first}",
+                axis.name,
+                count,
+                axis.frames.len(),
+                term.name()
+            ));
+        }
+    }
+    out
 }
 
 impl AnalysisReport {
@@ -80,6 +162,7 @@ impl AnalysisReport {
         warnings: Vec<String>,
     ) -> Self {
         AnalysisReport {
+            method: super::method::CURRENT,
             sample_rate_hz: rec.sample_rate_hz,
             n_samples: rec.n_samples(),
             duration_s: rec.duration_s(),
@@ -88,6 +171,10 @@ impl AnalysisReport {
                 unit: rec.unit,
             },
             units: UNITS
+                .iter()
+                .map(|(k, v)| (k.to_string(), serde_json::Value::from(*v)))
+                .collect(),
+            labels: LABELS
                 .iter()
                 .map(|(k, v)| (k.to_string(), serde_json::Value::from(*v)))
                 .collect(),
@@ -106,6 +193,9 @@ impl AnalysisReport {
 /// as NaN (or `None` for a coefficient), which every reader skips.
 #[derive(Debug, Clone, Deserialize)]
 pub struct StoredReport {
+    /// The method that made it; absent before methods were versioned.
+    #[serde(default)]
+    pub method: Option<StoredMethod>,
     #[serde(default)]
     pub n_samples: Option<u64>,
     #[serde(default)]
@@ -125,7 +215,30 @@ pub struct StoredAxis {
     #[serde(default)]
     pub coefficients: Option<StoredCoefficients>,
     #[serde(default)]
+    pub fit: StoredFit,
+    #[serde(default)]
     pub frames: Vec<StoredFrame>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct StoredMethod {
+    pub version: u32,
+}
+
+impl StoredReport {
+    /// The version of the method that made the report.
+    pub fn method_version(&self) -> u32 {
+        self.method
+            .map_or(super::method::UNVERSIONED, |m| m.version)
+    }
+}
+
+/// What the readers use of the whole-run fit.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct StoredFit {
+    /// Term letter to the reason it is not resolved.
+    pub unresolved: BTreeMap<String, String>,
 }
 
 /// The whole-run Allan deviation curve, deg/h against s.

@@ -19,7 +19,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Size;
-use super::format::{compact, pretty_unit, significant, with_unit};
+use super::format::{DASH, compact, pretty_unit, significant, with_unit};
 use super::legend::{Entry, Legend, Swatch};
 use super::plot::{self, AxisSpec, PAD, Plot, polyline, runs};
 use super::scale::{ScaleKind, extent, union};
@@ -318,7 +318,7 @@ impl AllanChart {
                     width: 2.0,
                     dash: None,
                 },
-                "IEEE 952 fit",
+                "IEEE 952 fit (the coefficients to quote)",
             ));
         }
         if let Some(c) = &self.coefficients {
@@ -332,15 +332,15 @@ impl AllanChart {
                     coefficient_text(t, c.get(t)),
                 ));
             }
-            let zero: Vec<&str> = Term::ALL
+            let unresolved: Vec<String> = Term::ALL
                 .into_iter()
                 .filter(|t| !terms.contains(t))
-                .map(Term::name)
+                .map(|t| coefficient_text(t, f64::NAN))
                 .collect();
-            if !zero.is_empty() {
+            if !unresolved.is_empty() {
                 e.push(Entry::new(
                     Swatch::Note,
-                    format!("not in fit: {}", zero.join(", ")),
+                    format!("not resolved: {}", unresolved.join(", ")),
                 ));
             }
         }
@@ -354,15 +354,21 @@ impl AllanChart {
                     role: Role::Fg,
                     shape: Shape::Diamond,
                 },
-                format!("read-off {} ({at})", coefficient_text(p.term, p.value)),
+                format!(
+                    "slope read-off {} ({at}; a cross-check)",
+                    coefficient_text(p.term, p.value)
+                ),
             ));
         }
         e
     }
 }
 
-/// "N = 0.00500 deg/√h".
+/// "N = 0.00500 deg/√h"; "N = -" when it is not resolved (not finite).
 pub fn coefficient_text(term: Term, value: f64) -> String {
+    if !value.is_finite() {
+        return format!("{} = {DASH}", term.name());
+    }
     format!(
         "{} = {} {}",
         term.name(),
@@ -622,9 +628,9 @@ mod tests {
             "N = 0.00500 deg/√h",
             "B = 0.00300 deg/h",
             "K = 0.0500 deg/h/√h",
-            "not in fit: R",
+            "not resolved: R = -",
             "68.3 % confidence",
-            "IEEE 952 fit",
+            "IEEE 952 fit (the coefficients to quote)",
         ] {
             assert!(texts.iter().any(|t| t == label), "{label} not in {texts:?}");
         }
@@ -691,20 +697,19 @@ mod tests {
         }
         let texts = all_text(&doc);
         assert!(
-            texts
-                .iter()
-                .any(|t| t.starts_with("read-off N = ") && t.ends_with("deg/√h (τ = 1 s)")),
+            texts.iter().any(|t| t.starts_with("slope read-off N = ")
+                && t.ends_with("deg/√h (τ = 1 s; a cross-check)")),
             "{texts:?}"
         );
         assert!(
             texts
                 .iter()
-                .any(|t| t.starts_with("read-off K = ") && t.contains("(τ = 3 s)"))
+                .any(|t| t.starts_with("slope read-off K = ") && t.contains("(τ = 3 s;"))
         );
         assert!(
             texts
                 .iter()
-                .any(|t| t.starts_with("read-off B = ") && t.contains("minimum"))
+                .any(|t| t.starts_with("slope read-off B = ") && t.contains("minimum"))
         );
     }
 

@@ -6,6 +6,9 @@
 /// Typographic minus sign (U+2212), used in every label.
 pub const MINUS: char = '\u{2212}';
 
+/// What a chart or table shows for a coefficient that is not resolved.
+pub const DASH: &str = "-";
+
 /// `e` in superscript digits, e.g. -3 -> "⁻³".
 pub fn superscript(e: i32) -> String {
     const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];

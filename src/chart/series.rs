@@ -208,6 +208,7 @@ mod tests {
                     n: 0.005 + 0.0001 * i as f64,
                     ..Coefficients::default()
                 },
+                ..FrameReport::default()
             })
             .collect()
     }

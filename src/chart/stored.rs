@@ -129,6 +129,7 @@ mod tests {
                     n: if i == 2 { f64::NAN } else { 0.005 },
                     ..coefs
                 },
+                ..FrameReport::default()
             })
             .collect();
         // The report's own serialisation of its parts, as stored.

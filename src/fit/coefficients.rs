@@ -29,7 +29,7 @@ pub struct Coefficients {
 pub const DEFAULT_TERM: Term = Term::N;
 
 /// One of the five terms, in model order (short tau to long tau).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Term {
     Q,
     N,

@@ -6,6 +6,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::FitError;
 use super::coefficients::Term;
+use super::discrepancy::{Residuals, relative_variance};
 use super::model;
 use super::nnls::nnls;
 use super::weighting::{self, Weighting};
@@ -20,6 +21,11 @@ pub(crate) struct Problem<'a> {
     pub weighting: Weighting,
     pub max_iterations: usize,
     pub tolerance: f64,
+    /// Whether a failed goodness-of-fit test adds a model discrepancy to
+    /// every point's variance ([`super::discrepancy`]).
+    pub discrepancy: bool,
+    /// Inflation of independent-point statistics on this grid.
+    pub dispersion: f64,
 }
 
 /// Converged state of one IRLS fit.
@@ -29,10 +35,14 @@ pub(crate) struct IrlsFit {
     pub x: [f64; 5],
     /// Model AVAR per point.
     pub mu: Vec<f64>,
-    /// Row scale of the last pass, sqrt(nu) / mu.
+    /// Row scale of the last pass: 1 / sd of the point, 1 / (mu sqrt(v))
+    /// with v = 2 / nu + delta^2 its relative variance.
     pub scale: Vec<f64>,
-    /// EDF per point of the last pass.
+    /// Effective EDF per point of the last pass, 2 / v: the EDF with the
+    /// discrepancy folded in.
     pub edf: Vec<f64>,
+    /// Squared relative model discrepancy of the last pass (0: none).
+    pub delta2: f64,
     pub iterations: usize,
     pub converged: bool,
 }
@@ -58,7 +68,7 @@ impl Problem<'_> {
                 self.avar
                     .iter()
                     .zip(self.input_edf)
-                    .map(|(a, e)| e.sqrt() / a)
+                    .map(|(a, e)| 1.0 / (a * relative_variance(*e, 0.0).sqrt()))
                     .collect(),
                 self.input_edf.to_vec(),
             ),
@@ -67,21 +77,38 @@ impl Problem<'_> {
         let mut mu = predict(&design, &x);
         let mut scale = first_scale;
         let mut edf = first_edf;
+        let mut delta2 = 0.0;
+        let mut misfit = false;
         let mut iterations = 1;
         let mut converged = self.weighting == Weighting::Measured;
         while !converged && iterations < self.max_iterations {
             let full = expand(terms, &x);
-            edf = match self.weighting {
+            let nu = match self.weighting {
                 Weighting::ModelEdf => {
                     weighting::model_edf(&full, self.tau, &self.term_edfs, self.input_edf)
                 }
                 _ => self.input_edf.to_vec(),
             };
+            // Once the test has failed the discrepancy stays on, so that
+            // the weights cannot flip between passes.
+            if self.discrepancy {
+                let residuals = Residuals::new(&self.avar, &mu, &nu, terms.len());
+                misfit = misfit || residuals.misfit(self.dispersion);
+                if misfit {
+                    delta2 = residuals.delta_squared();
+                }
+            }
+            edf = nu
+                .iter()
+                .map(|&e| 2.0 / relative_variance(e, delta2))
+                .collect();
             scale = mu
                 .iter()
                 .zip(&self.avar)
-                .zip(&edf)
-                .map(|((&m, &a), &e)| e.sqrt() / m.max(a * 1e-12))
+                .zip(&nu)
+                .map(|((&m, &a), &e)| {
+                    1.0 / (m.max(a * 1e-12) * relative_variance(e, delta2).sqrt())
+                })
                 .collect();
             x = solve_weighted(&design, &self.avar, &scale, self.max_iterations)?;
             let next = predict(&design, &x);
@@ -99,6 +126,7 @@ impl Problem<'_> {
             mu,
             scale,
             edf,
+            delta2,
             iterations,
             converged,
         })

@@ -9,12 +9,16 @@
 //! read-off ([`readoff`]).
 
 pub mod coefficients;
+pub mod discrepancy;
 mod irls;
 pub mod model;
 pub mod nnls;
 pub mod readoff;
+mod resolution;
 mod selection;
 pub mod weighting;
+
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
@@ -69,6 +73,9 @@ pub struct FitParams {
     pub select_terms: bool,
     /// Chi-square(1) critical value a term must beat to stay (3.84: 95 %).
     pub selection_critical: f64,
+    /// Add a model discrepancy to every point's variance when the curve
+    /// fails the goodness-of-fit test ([`discrepancy`]).
+    pub discrepancy: bool,
 }
 
 impl Default for FitParams {
@@ -80,6 +87,7 @@ impl Default for FitParams {
             tolerance: 1e-9,
             select_terms: true,
             selection_critical: 3.841,
+            discrepancy: true,
         }
     }
 }
@@ -87,26 +95,44 @@ impl Default for FitParams {
 /// Result of [`fit_ieee952`].
 #[derive(Debug, Clone, Serialize)]
 pub struct FitReport {
-    /// Fitted coefficients, practical units.
+    /// Fitted coefficients, practical units; NaN (JSON null) for a term
+    /// the data do not resolve (see `unresolved`).
     pub coefficients: Coefficients,
-    /// One-sigma standard errors, practical units, from the Fisher
-    /// information of the Gamma likelihood, inflated by the dispersion of
-    /// overlapping estimates; `NaN` (JSON null) for terms fitted as zero or
-    /// not fitted; `None` for [`Weighting::Measured`].
+    /// One-sigma standard errors, practical units: the inverse Fisher
+    /// information of the Gamma likelihood with the model discrepancy in
+    /// every point's variance, times `dispersion`; NaN (JSON null) for
+    /// unresolved terms; `None` for [`Weighting::Measured`].
     pub std_error: Option<Coefficients>,
-    /// Terms kept by the fit (selection may drop unsupported ones).
+    /// 68.3 % intervals of the resolved terms, practical units: the
+    /// one-sigma interval of the squared coefficient, mapped through the
+    /// square root (so never below zero).
+    pub interval_68: BTreeMap<Term, [f64; 2]>,
+    /// Why each requested term that is not in `coefficients` was not
+    /// resolved.
+    pub unresolved: BTreeMap<Term, String>,
+    /// Terms kept by the fit (selection may drop unsupported ones); a kept
+    /// term may still be unresolved.
     pub selected_terms: Vec<Term>,
     /// Variance inflation applied for correlated points (1 + points per octave).
     pub dispersion: f64,
+    /// Relative model discrepancy delta (0 when the curve passes the
+    /// goodness-of-fit test): the relative misfit, beyond the estimates'
+    /// scatter, that the weights and standard errors account for.
+    pub discrepancy: f64,
     pub readoff: ReadOff,
     /// Reweighting passes made (1 for [`Weighting::Measured`]).
     pub iterations: usize,
     pub converged: bool,
     pub weighting: Weighting,
-    /// Model Allan deviation (deg/h) at each input tau.
+    /// Model Allan deviation (deg/h) at each input tau, all kept terms.
     pub fitted_adev: Vec<f64>,
     /// RMS of (measured / model AVAR - 1) over the points.
     pub relative_residual_rms: f64,
+    /// Squared internal coefficients of the fitted model, every kept term
+    /// (resolved or not): the model behind `fitted_adev`, for callers that
+    /// evaluate it at other taus.
+    #[serde(skip)]
+    pub model_x: [f64; 5],
 }
 
 /// Why a fit could not be made.
@@ -168,6 +194,8 @@ pub fn fit_ieee952_with_edfs(
         weighting: params.weighting,
         max_iterations: params.max_iterations,
         tolerance: params.tolerance,
+        discrepancy: params.discrepancy && params.weighting != Weighting::Measured,
+        dispersion: selection::dispersion(input.tau_s),
     };
     let requested: Vec<Term> = Term::ALL
         .into_iter()
@@ -184,9 +212,43 @@ pub fn fit_ieee952_with_edfs(
             .collect();
         (kept, fit)
     };
-    let dispersion = selection::dispersion(input.tau_s);
-    let std_error = (params.weighting != Weighting::Measured)
-        .then(|| standard_errors(&problem, &fit, dispersion));
+    let dispersion = problem.dispersion;
+    let measured = params.weighting == Weighting::Measured;
+    let sd_x = if measured {
+        [f64::NAN; 5]
+    } else {
+        squared_standard_errors(&problem, &fit, dispersion)
+    };
+    let span_s = input.n_phase.saturating_sub(1) as f64 * input.tau_s[0] / input.m[0] as f64;
+    let unresolved = if measured {
+        BTreeMap::new()
+    } else {
+        resolution::Resolved {
+            tau: input.tau_s,
+            x: &fit.x,
+            sd_x: &sd_x,
+            requested: &requested,
+            span_s,
+        }
+        .unresolved()
+    };
+    let mut coefficients = model::from_squared_internal(&fit.x);
+    let mut std_error = Coefficients::from_array([f64::NAN; 5]);
+    let mut interval_68 = BTreeMap::new();
+    for t in Term::ALL {
+        let (x, sd) = (fit.x[t.index()], sd_x[t.index()]);
+        if unresolved.contains_key(&t) || (!measured && x <= 0.0) {
+            coefficients.set(t, f64::NAN);
+            continue;
+        }
+        if measured || !sd.is_finite() {
+            continue;
+        }
+        let f = model::to_internal_factor(t);
+        // Delta method: d sqrt(x) = dx / (2 sqrt x).
+        std_error.set(t, sd / (2.0 * x.sqrt()) / f);
+        interval_68.insert(t, [(x - sd).max(0.0).sqrt() / f, (x + sd).sqrt() / f]);
+    }
     let relative_residual_rms = (problem
         .avar
         .iter()
@@ -196,16 +258,20 @@ pub fn fit_ieee952_with_edfs(
         / problem.avar.len() as f64)
         .sqrt();
     Ok(FitReport {
-        coefficients: model::from_squared_internal(&fit.x),
-        std_error,
+        coefficients,
+        std_error: (!measured).then_some(std_error),
+        interval_68,
+        unresolved,
         selected_terms,
         dispersion,
+        discrepancy: fit.delta2.sqrt(),
         readoff: read_off(input.tau_s, input.adev),
         iterations: fit.iterations,
         converged: fit.converged,
         weighting: params.weighting,
         fitted_adev: fit.mu.iter().map(|m| m.max(0.0).sqrt()).collect(),
         relative_residual_rms,
+        model_x: fit.x,
     })
 }
 
@@ -266,11 +332,13 @@ fn validate(input: &FitInput, params: &FitParams) -> Result<(), FitError> {
     Ok(())
 }
 
-/// Standard errors from the Fisher information (1/2) A' diag(scale^2) A of
-/// the Gamma likelihood on the positive coefficients, times `dispersion`,
-/// mapped to practical units by the delta method (d sqrt(x) = dx / (2 sqrt x)).
-fn standard_errors(problem: &Problem, fit: &IrlsFit, dispersion: f64) -> Coefficients {
-    let mut out = Coefficients::from_array([f64::NAN; 5]);
+/// Standard errors of the squared internal coefficients of the positive
+/// terms (NaN for the others): the inverse Fisher information
+/// A' diag(scale^2) A, with scale = 1 / sd of each point (its relative
+/// variance 2 / nu + delta^2 times mu^2), times `dispersion` for the
+/// correlation of overlapping estimates.
+fn squared_standard_errors(problem: &Problem, fit: &IrlsFit, dispersion: f64) -> [f64; 5] {
+    let mut out = [f64::NAN; 5];
     let positive: Vec<Term> = Term::ALL
         .into_iter()
         .filter(|t| fit.x[t.index()] > 0.0)
@@ -284,16 +352,12 @@ fn standard_errors(problem: &Problem, fit: &IrlsFit, dispersion: f64) -> Coeffic
     for (j, n) in norms.iter().enumerate() {
         a.column_mut(j).unscale_mut(*n);
     }
-    let Some(cov) = (a.transpose() * &a * 0.5).try_inverse() else {
+    let Some(cov) = (a.transpose() * &a).try_inverse() else {
         return out;
     };
     for (k, &t) in positive.iter().enumerate() {
         let var_x = dispersion * cov[(k, k)] / (norms[k] * norms[k]);
-        let x = fit.x[t.index()];
-        out.set(
-            t,
-            var_x.max(0.0).sqrt() / (2.0 * x.sqrt()) / model::to_internal_factor(t),
-        );
+        out[t.index()] = var_x.max(0.0).sqrt();
     }
     out
 }

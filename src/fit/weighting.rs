@@ -32,7 +32,7 @@ pub enum Weighting {
 /// Q white PM (+2), N white FM (0), B flicker FM (-1), K random-walk FM (-2).
 /// The ramp is deterministic; its interaction with the noise is treated like
 /// RWFM (-2), the steepest exponent the Allan EDF supports.
-fn alpha(term: Term) -> i32 {
+pub fn alpha(term: Term) -> i32 {
     match term {
         Term::Q => 2,
         Term::N => 0,

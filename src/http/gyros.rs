@@ -11,16 +11,17 @@ use super::cache::cached;
 use super::negotiate::{self, Representation};
 use super::params::{PathSerial, rfc3339};
 use super::problem::ApiError;
-use super::query::{EndpointQuery, HistoryQuery, NoQuery};
+use super::query::{EndpointQuery, HistoryQuery, NoQuery, OutdatedReanalysis};
 use super::state::AppState;
 use super::views::{self, JSON, json_bytes};
+use crate::analysis::method;
 use crate::export::csv;
 use crate::fit::Term;
 use crate::grey::DEFAULT_HORIZON;
 use crate::serial::Serial;
 use crate::service::forecast::{self, ForecastQuery};
 use crate::service::reanalysis::{self, Reanalysis};
-use crate::storage::FramePoint;
+use crate::storage::{FramePoint, JobRecord};
 
 pub async fn list(
     State(state): State<AppState>,
@@ -87,7 +88,7 @@ pub async fn get(
 fn points_json(points: &[FramePoint]) -> Vec<Value> {
     points
         .iter()
-        .map(|p| json!({"t": rfc3339(p.t_us), "value": p.value, "run_id": p.run_id, "frame": p.frame}))
+        .map(|p| json!({"t": rfc3339(p.t_us), "value": p.value, "run_id": p.run_id, "frame": p.frame, "method_version": p.method_version}))
         .collect()
 }
 
@@ -124,6 +125,8 @@ pub async fn coefficients(
                 "coefficient": query.term.name(),
                 "unit": query.term.unit(),
                 "points": points_json(&points),
+                "method_version": method::METHOD_VERSION,
+                "warnings": history_warnings(&points),
             })),
             Representation::Csv => Ok(bytes::Bytes::from(csv::history_csv(
                 query.term,
@@ -133,6 +136,33 @@ pub async fn coefficients(
     })
     .await?;
     Ok(negotiate::finish(resp, rep, &filename))
+}
+
+/// Says when a history holds frames of an older analysis method, so that
+/// a series never mixes methods silently.
+fn history_warnings(points: &[FramePoint]) -> Vec<String> {
+    let mut old: Vec<i64> = points
+        .iter()
+        .filter(|p| method::is_outdated(p.method_version))
+        .map(|p| p.run_id)
+        .collect();
+    old.sort_unstable();
+    old.dedup();
+    if old.is_empty() {
+        return Vec::new();
+    }
+    let runs: Vec<String> = old.iter().map(i64::to_string).collect();
+    let (noun, verb) = if runs.len() == 1 {
+        ("run", "was")
+    } else {
+        ("runs", "were")
+    };
+    vec![format!(
+        "{noun} {} {verb} analysed by an older method than version {}: \
+         POST /v1/reanalyze-outdated analyses them again",
+        runs.join(", "),
+        method::METHOD_VERSION
+    )]
 }
 
 /// `SERIAL_coefficients[_AXIS]_COEF.csv`.
@@ -193,13 +223,34 @@ pub async fn reanalyze(
 ) -> Result<Response, ApiError> {
     let serial: Serial = serial.parse()?;
     let request = Reanalysis::parse(raw.as_deref())?;
-    let (batch, jobs) =
+    let batch =
         reanalysis::reanalyze(&state.store, &serial, &request, state.limits.queue()).await?;
+    Ok(batch_response(&state, batch))
+}
+
+/// `POST /v1/reanalyze-outdated`: every run of any gyro that an older
+/// analysis method produced, analysed again as one batch.
+pub async fn reanalyze_outdated(
+    State(state): State<AppState>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let OutdatedReanalysis(request) = OutdatedReanalysis::parse(raw.as_deref())?;
+    let batch =
+        reanalysis::reanalyze_outdated(&state.store, &request, state.limits.queue()).await?;
+    Ok(batch_response(&state, batch))
+}
+
+/// 202 with the batch and its jobs, or 200 with none when no run needed
+/// analysing again.
+fn batch_response(state: &AppState, batch: Option<(i64, Vec<JobRecord>)>) -> Response {
+    let Some((batch, jobs)) = batch else {
+        return Json(json!({"batch": null, "jobs": []})).into_response();
+    };
     state.wake.notify_waiters();
-    Ok((
+    (
         StatusCode::ACCEPTED,
         [(header::LOCATION, format!("/v1/batches/{batch}"))],
         Json(json!({"batch": {"id": batch}, "jobs": jobs.iter().map(views::job).collect::<Vec<_>>()})),
     )
-        .into_response())
+        .into_response()
 }

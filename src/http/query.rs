@@ -201,9 +201,12 @@ impl EndpointQuery for JobFilter {
 
 /// `POST /v1/gyros/{serial}/reanalyze`.
 impl EndpointQuery for Reanalysis {
-    const NAMES: &'static [&'static str] = &["frame_s", "step_s", "taus"];
+    const NAMES: &'static [&'static str] = &["frame_s", "step_s", "taus", "outdated"];
     fn read(q: &Query) -> Result<Self, ApiError> {
         Ok(Reanalysis {
+            outdated_only: q
+                .parsed::<bool>("outdated", "true or false")?
+                .unwrap_or(false),
             frame_s: q.positive("frame_s")?,
             step_s: q.positive("step_s")?,
             taus: q
@@ -212,6 +215,19 @@ impl EndpointQuery for Reanalysis {
                 .transpose()
                 .map_err(|e| ApiError::param("taus", e.to_string()))?,
         })
+    }
+}
+
+/// `POST /v1/reanalyze-outdated`: a reanalysis of outdated runs only.
+pub struct OutdatedReanalysis(pub Reanalysis);
+
+impl EndpointQuery for OutdatedReanalysis {
+    const NAMES: &'static [&'static str] = &["frame_s", "step_s", "taus"];
+    fn read(q: &Query) -> Result<Self, ApiError> {
+        Ok(OutdatedReanalysis(Reanalysis {
+            outdated_only: true,
+            ..Reanalysis::read(q)?
+        }))
     }
 }
 

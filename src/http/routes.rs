@@ -99,6 +99,12 @@ pub fn route_table() -> Vec<Endpoint> {
             Key,
             on(F::POST, gyros::reanalyze),
         ),
+        endpoint(
+            Method::POST,
+            "/v1/reanalyze-outdated",
+            Key,
+            on(F::POST, gyros::reanalyze_outdated),
+        ),
         get("/v1/runs/{id}", Key, on(F::GET, runs::get)),
         endpoint(
             Method::DELETE,

@@ -63,6 +63,8 @@ pub fn run(r: &RunRecord) -> Value {
         "started_at": rfc3339(r.started_us),
         "created_at": rfc3339(r.created_us),
         "analysed": r.analysed,
+        "method_version": r.method_version,
+        "outdated": r.method_version.is_some_and(crate::analysis::method::is_outdated),
         "units": {"sample_rate_hz": "Hz", "duration_s": "s", "frame_s": "s", "body_bytes": "bytes"},
     })
 }

@@ -223,6 +223,7 @@ mod tests {
             value,
             run_id: 1,
             frame: 0,
+            method_version: crate::analysis::method::METHOD_VERSION,
         }
     }
 

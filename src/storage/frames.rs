@@ -16,7 +16,8 @@ pub struct FrameRow {
     pub end_s: f64,
     /// Absolute time of the frame's centre.
     pub t_us: i64,
-    /// Q, N, B, K, R in practical units.
+    /// Q, N, B, K, R in practical units; NaN (stored as NULL) for a term
+    /// the frame did not resolve.
     pub values: [f64; 5],
 }
 
@@ -27,6 +28,8 @@ pub struct FramePoint {
     pub value: f64,
     pub run_id: i64,
     pub frame: i64,
+    /// The analysis method that produced the frame.
+    pub method_version: u32,
 }
 
 /// The column holding `term`; a closed set, so never user text in SQL.
@@ -44,11 +47,13 @@ pub(super) async fn insert_frames(
     tx: &mut Transaction<'_, Sqlite>,
     run_id: i64,
     frames: &[FrameRow],
+    method_version: u32,
 ) -> Result<(), StoreError> {
+    let stored = |v: f64| v.is_finite().then_some(v);
     for f in frames {
         sqlx::query(
-            "INSERT INTO frames (run_id, axis, frame_index, start_s, end_s, t_us, q, n, b, k, r) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+            "INSERT INTO frames (run_id, axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, method_version) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
         )
         .bind(run_id)
         .bind(&f.axis)
@@ -56,11 +61,12 @@ pub(super) async fn insert_frames(
         .bind(f.start_s)
         .bind(f.end_s)
         .bind(f.t_us)
-        .bind(f.values[0])
-        .bind(f.values[1])
-        .bind(f.values[2])
-        .bind(f.values[3])
-        .bind(f.values[4])
+        .bind(stored(f.values[0]))
+        .bind(stored(f.values[1]))
+        .bind(stored(f.values[2]))
+        .bind(stored(f.values[3]))
+        .bind(stored(f.values[4]))
+        .bind(method_version)
         .execute(&mut **tx)
         .await?;
     }
@@ -70,6 +76,7 @@ pub(super) async fn insert_frames(
 impl Store {
     /// The history of one coefficient of one axis of a serial, from all its
     /// runs, ordered by time; `from_us`/`to_us` bound it inclusively.
+    /// Frames that did not resolve the term are not points of it.
     pub async fn history(
         &self,
         serial: &str,
@@ -84,10 +91,10 @@ impl Store {
         // for long histories. Values travel as 17-digit text (`%!.17g`;
         // the `!` lifts SQLite's 16-digit cap), so they round-trip exactly.
         let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
-            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index) \
+            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index, f.method_version) \
                ORDER BY f.t_us, f.run_id, f.frame_index) \
              FROM frames f JOIN runs r ON r.id = f.run_id \
-             WHERE r.serial = ?1 AND f.axis = ?2 AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
+             WHERE r.serial = ?1 AND f.axis = ?2 AND f.{col} IS NOT NULL AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
         )))
         .bind(serial)
         .bind(axis)
@@ -95,11 +102,11 @@ impl Store {
         .bind(to_us)
         .fetch_one(&self.reads)
         .await?;
-        let rows: Vec<(i64, String, i64, i64)> =
+        let rows: Vec<(i64, String, i64, i64, u32)> =
             serde_json::from_str(packed.as_deref().unwrap_or("[]"))
                 .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
         rows.into_iter()
-            .map(|(t_us, value, run_id, frame)| {
+            .map(|(t_us, value, run_id, frame, method_version)| {
                 let value = value.parse::<f64>().map_err(|e| {
                     StoreError::Corrupt(format!("history of {serial}/{axis}: {value:?}: {e}"))
                 })?;
@@ -108,6 +115,7 @@ impl Store {
                     value,
                     run_id,
                     frame,
+                    method_version,
                 })
             })
             .collect()
@@ -166,15 +174,19 @@ impl Store {
                     start_s: r.try_get("start_s")?,
                     end_s: r.try_get("end_s")?,
                     t_us: r.try_get("t_us")?,
-                    values: [
-                        r.try_get("q")?,
-                        r.try_get("n")?,
-                        r.try_get("b")?,
-                        r.try_get("k")?,
-                        r.try_get("r")?,
-                    ],
+                    values: coefficient_columns(r)?,
                 })
             })
             .collect()
     }
+}
+
+/// The five coefficient columns of a row, NULL (not resolved) as NaN.
+fn coefficient_columns(row: &sqlx::sqlite::SqliteRow) -> Result<[f64; 5], StoreError> {
+    let mut out = [f64::NAN; 5];
+    for (v, term) in out.iter_mut().zip(Term::ALL) {
+        let stored: Option<f64> = row.try_get(column(term))?;
+        *v = stored.unwrap_or(f64::NAN);
+    }
+    Ok(out)
 }

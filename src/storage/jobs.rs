@@ -255,24 +255,24 @@ impl Store {
         Ok(done.rows_affected() == 1)
     }
 
-    /// Writes a job's result and marks it succeeded, in one transaction.
-    /// The run's frames are replaced, never duplicated, and the run's
-    /// `frame_s` becomes the one this analysis used (a reanalysis may have
-    /// changed it). Returns `false` (and writes nothing) if the job is no
-    /// longer this owner's.
-    pub async fn complete(
+    /// Writes a job's result, in one transaction: the run's frames are
+    /// replaced, never duplicated, and the run's `frame_s` becomes the one
+    /// this analysis used (a reanalysis may have changed it). The job stays
+    /// running until [`Store::complete`], so that the caller can refresh
+    /// what is derived from the history first. Returns `false` (and writes
+    /// nothing) if the job is no longer this owner's.
+    pub async fn record_result(
         &self,
         job: &ClaimedJob,
         owner: &str,
         frames: &[FrameRow],
         analysis_json: &str,
+        method_version: u32,
     ) -> Result<bool, StoreError> {
         let mut tx = self.pool.begin().await?;
         let mine = sqlx::query(
-            "UPDATE jobs SET status = 'succeeded', progress = 1, finished_us = ?1, error_json = NULL, \
-             lease_owner = NULL, lease_until_us = NULL WHERE id = ?2 AND status = 'running' AND lease_owner = ?3",
+            "UPDATE jobs SET progress = 1 WHERE id = ?1 AND status = 'running' AND lease_owner = ?2",
         )
-        .bind(now_us())
         .bind(job.id)
         .bind(owner)
         .execute(&mut *tx)
@@ -285,18 +285,41 @@ impl Store {
             .bind(job.run_id)
             .execute(&mut *tx)
             .await?;
-        super::frames::insert_frames(&mut tx, job.run_id, frames).await?;
+        super::frames::insert_frames(&mut tx, job.run_id, frames, method_version).await?;
         let serial: String = sqlx::query_scalar(
-            "UPDATE runs SET analysis_json = ?1, frame_s = ?2 WHERE id = ?3 RETURNING serial",
+            "UPDATE runs SET analysis_json = ?1, frame_s = ?2, method_version = ?3 WHERE id = ?4 RETURNING serial",
         )
         .bind(analysis_json)
         .bind(job.params.frame_s)
+        .bind(method_version)
         .bind(job.run_id)
         .fetch_one(&mut *tx)
         .await?;
-        enqueue_delivery(&mut tx, job.id).await?;
         tx.commit().await?;
         self.bump_generation(&serial);
+        Ok(true)
+    }
+
+    /// Marks a job whose result is recorded as succeeded and queues its
+    /// webhook, in one transaction. Returns `false` if the job is no
+    /// longer this owner's.
+    pub async fn complete(&self, job_id: i64, owner: &str) -> Result<bool, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        let mine = sqlx::query(
+            "UPDATE jobs SET status = 'succeeded', progress = 1, finished_us = ?1, error_json = NULL, \
+             lease_owner = NULL, lease_until_us = NULL WHERE id = ?2 AND status = 'running' AND lease_owner = ?3",
+        )
+        .bind(now_us())
+        .bind(job_id)
+        .bind(owner)
+        .execute(&mut *tx)
+        .await?;
+        if mine.rows_affected() != 1 {
+            tx.rollback().await?;
+            return Ok(false);
+        }
+        enqueue_delivery(&mut tx, job_id).await?;
+        tx.commit().await?;
         Ok(true)
     }
 

@@ -36,11 +36,13 @@ pub struct RunRecord {
     pub started_us: i64,
     pub created_us: i64,
     pub analysed: bool,
+    /// The method version of the stored analysis; `None` before the first.
+    pub method_version: Option<u32>,
 }
 
 pub(super) const RUN_COLUMNS: &str = "id, serial, sha256, label, sample_rate_hz, n_samples, axes_json, \
      input_kind, unit, format, scale, frame_s, signal, body_bytes, started_us, created_us, \
-     analysis_json IS NOT NULL AS analysed";
+     analysis_json IS NOT NULL AS analysed, method_version";
 
 impl RunRecord {
     pub(super) fn from_row(row: &SqliteRow) -> Result<Self, StoreError> {
@@ -65,6 +67,7 @@ impl RunRecord {
             started_us: row.try_get("started_us")?,
             created_us: row.try_get("created_us")?,
             analysed: row.try_get("analysed")?,
+            method_version: row.try_get("method_version")?,
         })
     }
 }

@@ -256,6 +256,26 @@ impl Store {
         rows.iter().map(RunRecord::from_row).collect()
     }
 
+    /// Analysed runs whose stored analysis came from a method older than
+    /// `current` and that no queued or running job is analysing again,
+    /// oldest first; of one serial, or of every gyro.
+    pub async fn outdated_runs(
+        &self,
+        current: u32,
+        serial: Option<&str>,
+    ) -> Result<Vec<RunRecord>, StoreError> {
+        let rows = sqlx::query(AssertSqlSafe(format!(
+            "SELECT {RUN_COLUMNS} FROM runs WHERE method_version < ?1 AND (?2 IS NULL OR serial = ?2) \
+             AND NOT EXISTS (SELECT 1 FROM jobs j WHERE j.run_id = runs.id AND j.status IN ('queued', 'running')) \
+             ORDER BY serial, started_us, id"
+        )))
+        .bind(current)
+        .bind(serial)
+        .fetch_all(&self.reads)
+        .await?;
+        rows.iter().map(RunRecord::from_row).collect()
+    }
+
     /// The stored samples of a run (internal scale, axis after axis).
     pub async fn samples(&self, run_id: i64) -> Result<Option<Vec<u8>>, StoreError> {
         Ok(sqlx::query_scalar("SELECT samples FROM runs WHERE id = ?1")

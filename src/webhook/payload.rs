@@ -45,6 +45,7 @@ fn summary(a: &StoredReport) -> Value {
                 let value = axis.coefficients.and_then(|c| c.get(term));
                 row.insert(term.name().into(), json!(value));
             }
+            row.insert("unresolved".into(), json!(axis.fit.unresolved));
             row.insert("frames".into(), json!(axis.frames.len()));
             Value::Object(row)
         })
@@ -56,6 +57,7 @@ fn summary(a: &StoredReport) -> Value {
     units.insert("duration_s".into(), json!("s"));
     units.insert("frame_s".into(), json!("s"));
     json!({
+        "method_version": a.method_version(),
         "n_samples": a.n_samples,
         "duration_s": a.duration_s,
         "frame_s": a.frame_s,

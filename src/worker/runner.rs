@@ -271,14 +271,25 @@ impl Ctx {
         let rows = frame_rows(&report, run.started_us);
         let json = serde_json::to_string(&report)
             .map_err(|e| Failure::permanent(JobErrorKind::Internal, e.to_string()))?;
-        let done = store
-            .complete(job, &self.config.owner, &rows, &json)
+        let owner = &self.config.owner;
+        let recorded = store
+            .record_result(job, owner, &rows, &json, report.method.version)
             .await
             .map_err(Failure::Transient)?;
-        if done && let Err(e) = refresh_forecasts(store, &run.serial).await {
+        if !recorded {
+            return Ok(false);
+        }
+        // The forecast cache (which the fleet reads) is refreshed before the
+        // job is marked succeeded: a client that sees "succeeded" sees its
+        // run in the fleet too. A crash in between leaves the job running;
+        // its lease expires and the analysis runs again.
+        if let Err(e) = refresh_forecasts(store, &run.serial).await {
             tracing::warn!(serial = %run.serial, error = %e, "could not refresh forecasts");
         }
-        Ok(done)
+        store
+            .complete(job.id, owner)
+            .await
+            .map_err(Failure::Transient)
     }
 }
 

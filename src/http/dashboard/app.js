@@ -55,7 +55,7 @@ async function api(path, accept) {
 }
 
 function num(v, digits) {
-  if (v === null || v === undefined || Number.isNaN(v)) return "–";
+  if (v === null || v === undefined || Number.isNaN(v)) return "-";
   return Number(v).toPrecision(digits || 4);
 }
 
@@ -124,7 +124,7 @@ async function fleetPage() {
       el("td", { class: "text", text: r.axis }),
       el("td", { class: "text", text: r.last_run ? r.last_run.replace("T", " ").replace(/\.\d+Z|Z/, "") : "–" }),
       el("td", { text: num(r.n) }), el("td", { text: num(r.b) }), el("td", { text: num(r.latest) }),
-      el("td", { text: num(r.forecast) }), el("td", { text: r.grade === null ? "–" : String(r.grade) }),
+      el("td", { text: num(r.forecast) }), el("td", { text: r.grade === null ? "-" : String(r.grade) }),
       el("td", { class: r.over ? "over" : "", text: r.over ? "+" + r.over : "–" }),
       el("td", { text: num(r.risk, 3) })));
     const table = el("table", { id: "fleet" }, el("thead", {}, head), el("tbody", {}, ...body));
