@@ -31,9 +31,15 @@ def anchor_fit(rate_dph, dt):
     return {"N": params["white"] / 60.0, "B": params["flicker"], "K": params["walk"] * 60.0}
 
 
+def resolved(est, true):
+    """Pairs whose estimate is resolved (a number; null is not resolved)."""
+    pairs = [(e, t) for e, t in zip(est, true) if e is not None and np.isfinite(e)]
+    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+
 def rms_rel(est, true):
-    e = (np.asarray(est) - np.asarray(true)) / np.asarray(true)
-    return float(np.sqrt(np.mean(e ** 2)))
+    e, t = resolved(est, true)
+    return float(np.sqrt(np.mean(((e - t) / t) ** 2))) if len(e) else float("nan")
 
 
 def main():
@@ -108,8 +114,11 @@ def main():
         row = f"{name:<10}"
         for t in TERMS:
             r = rms_rel(e[t], truth[t])
-            bias = float(np.mean(np.asarray(e[t]) / np.asarray(truth[t]) - 1.0))
+            got, tr = resolved(e[t], truth[t])
+            bias = float(np.mean(got / tr - 1.0)) if len(got) else float("nan")
             row += f"{r:>10.4f}{r / base[t]:>10.3f}{bias:>9.4f}"
+            if len(got) < len(e[t]):
+                row += f" ({len(e[t]) - len(got)} {t} unresolved)"
         print(row)
     # Coverage of the reported standard errors (default weighting).
     z = {t: [] for t in TERMS}
@@ -118,7 +127,7 @@ def main():
         fits = dict((w, fl) for w, fl in o["fits"])["model_edf"]
         for f, se in enumerate(o["std_error"]):
             for t in TERMS:
-                if se is not None and se[t] is not None and se[t] > 0:
+                if se is not None and se[t] is not None and se[t] > 0 and fits[f][t] is not None:
                     z[t].append((fits[f][t] - it["truth"][f][t]) / se[t])
     print("std_error calibration, RMS z (1 = calibrated): " +
           ", ".join(f"{t} {np.sqrt(np.mean(np.square(z[t]))):.2f}" for t in TERMS if z[t]))
