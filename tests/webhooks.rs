@@ -219,6 +219,24 @@ async fn retried_until_2xx_signed_and_visible_on_the_job() {
     assert_eq!(x["axis"], "x");
     assert!(x["N"].as_f64().unwrap() > 0.0, "{payload}");
     assert_eq!(payload["summary"]["units"]["N"], "deg/sqrt(h)");
+    assert_eq!(
+        payload["summary"]["method_version"],
+        gyrocast::analysis::method::METHOD_VERSION
+    );
+    // A term is a number or, when the run does not resolve it, null with
+    // the reason: never a 0 a LIMS would store as a measurement.
+    for term in ["Q", "N", "B", "K", "R"] {
+        match x[term].as_f64() {
+            Some(v) => assert!(v > 0.0, "{term}: {payload}"),
+            None => {
+                let reason = x["unresolved"][term].as_str().unwrap_or_default();
+                assert!(
+                    reason.starts_with(&format!("{term} not resolved")),
+                    "{payload}"
+                );
+            }
+        }
+    }
 
     // A job without a callback shows null.
     let other = recording(app.dir.path(), 2);
