@@ -1610,7 +1610,7 @@ components:
       maxItems: 2
     Unresolved:
       type: object
-      description: 'Why each requested term is not resolved, e.g. "B not resolved: it dominates the curve nowhere in 0.002 to 10 s ...".'
+      description: 'Why each requested term is not resolved, e.g. "B not resolved: it is not significant over 0.002 to 10 s ...".'
       properties:
         Q: {type: string}
         N: {type: string}
@@ -2269,7 +2269,7 @@ components:
           type: array
           items: {$ref: '#/components/schemas/Term'}
           description: Terms kept in the fitted model (a kept term may still be unresolved).
-        dispersion: {type: number, description: Variance inflation for correlated points.}
+        dispersion: {type: number, description: "Inflation of independent-point statistics on this grid (1 + points per octave), used by term selection and the goodness-of-fit test; the standard errors use the full cross-tau correlation instead."}
         discrepancy: {type: number, minimum: 0, description: 'Relative model discrepancy delta (dimensionless; 0 when the curve passes the goodness-of-fit test): added in quadrature to every point''s relative scatter in the weights and the standard errors.'}
         readoff: {$ref: '#/components/schemas/ReadOff'}
         iterations: {type: integer, minimum: 0}

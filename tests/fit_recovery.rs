@@ -5,6 +5,7 @@
 //! scripts/reference/fit_fixtures.py).
 
 use gyrocast::allan::{Series, TauSpec, averaging_factors, greenhall_edf, oadev_curve};
+use gyrocast::fit::flicker_shape::FlickerShape;
 use gyrocast::fit::{
     Coefficients, FitError, FitInput, FitParams, Term, Weighting, fit_ieee952, model, read_off,
 };
@@ -17,10 +18,22 @@ fn white_fm_edf(m: &[usize], n_phase: usize) -> Vec<f64> {
         .collect()
 }
 
+/// A noise-free curve of the model the fit uses: IEEE 952 with the B
+/// part at m <= 10 as `fit::flicker_shape` defines it.
 fn exact_curve(c: &Coefficients, fs: f64, n_phase: usize) -> (Vec<usize>, Vec<f64>, Vec<f64>) {
     let m = averaging_factors(&TauSpec::PerDecade(10), n_phase, 1.0).expect("grid");
     let tau: Vec<f64> = m.iter().map(|&m| m as f64 / fs).collect();
-    let adev = tau.iter().map(|&t| model::adev(c, t)).collect();
+    let shape = FlickerShape::new(&m);
+    let x = model::squared_internal(c);
+    let adev = tau
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| {
+            let mut parts = model::contributions(&x, t);
+            parts[Term::B.index()] *= shape.factor(i);
+            parts.iter().sum::<f64>().sqrt()
+        })
+        .collect();
     (m, tau, adev)
 }
 
@@ -195,8 +208,12 @@ fn beats_the_anchor_on_independent_curves() {
     let fixture: Fixture =
         serde_json::from_str(include_str!("fixtures/fit/recovery.json")).expect("fixture parses");
     assert!(fixture.cases.len() >= 10);
+    // Over the cases where gyrocast resolves the term (an unresolved term is
+    // null, not a number to score), against the anchor on the same cases;
+    // most cases must be resolved.
     let mut ours = [0.0f64; 3];
     let mut anchor = [0.0f64; 3];
+    let mut resolved = [0usize; 3];
     for case in &fixture.cases {
         let edf = white_fm_edf(&case.m, case.n_phase);
         let input = FitInput {
@@ -212,13 +229,28 @@ fn beats_the_anchor_on_independent_curves() {
         let a = [case.anchor.N, case.anchor.B, case.anchor.K];
         for (k, t) in [Term::N, Term::B, Term::K].into_iter().enumerate() {
             let truth = case.truth.get(t);
+            if fit.get(t).is_nan() {
+                continue;
+            }
+            resolved[k] += 1;
             ours[k] += (fit.get(t) / truth - 1.0).powi(2);
             anchor[k] += (a[k] / truth - 1.0).powi(2);
         }
     }
     // The acceptance ratios of RMS relative error (N 0.5, B 0.8, K 1.1).
     for (k, limit) in [0.5, 0.8, 1.1].into_iter().enumerate() {
+        assert!(
+            2 * resolved[k] >= fixture.cases.len(),
+            "term {k}: resolved in {} of {} cases",
+            resolved[k],
+            fixture.cases.len()
+        );
         let ratio = (ours[k] / anchor[k]).sqrt();
+        println!(
+            "term {k}: RMS error ratio to the anchor {ratio:.3} over {} of {} cases",
+            resolved[k],
+            fixture.cases.len()
+        );
         assert!(ratio <= limit, "term {k}: ratio {ratio} > {limit}");
     }
 }

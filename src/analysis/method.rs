@@ -16,7 +16,13 @@ use serde::Serialize;
 ///   (so that no tau region dominates when the five-term model does not
 ///   fit), standard errors that grow with the misfit, and terms the data
 ///   cannot resolve stored as null with the reason.
-pub const METHOD_VERSION: u32 = 2;
+/// - 3: standard errors from the sandwich covariance with the cross-tau
+///   correlation of the Allan estimates (`fit::correlation`); a term
+///   resolved only when its squared value exceeds twice its standard error;
+///   the B basis at averaging factors 1-10 midway between averaged and
+///   discrete-time flicker, with that ambiguity in the weights
+///   (`fit::flicker_shape`).
+pub const METHOD_VERSION: u32 = 3;
 
 /// The method as an analysis report names it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -28,7 +34,7 @@ pub struct Method {
 /// This build's method.
 pub const CURRENT: Method = Method {
     version: METHOD_VERSION,
-    name: "tfdav-ieee952-discrepancy-weighted",
+    name: "tfdav-ieee952-discrepancy-weighted-correlated-errors",
 };
 
 /// The version a stored analysis without a `method` field was made by:

@@ -170,23 +170,22 @@ pub fn analyze(
     Ok(AnalysisReport::new(rec, params, axes, warnings))
 }
 
-/// The tau grid and pure-term EDFs shared by all frames.
+/// The tau grid and its fit model shared by all frames.
 struct FrameFit {
     ms: Result<Vec<usize>, AllanError>,
-    term_edfs: Vec<[f64; 5]>,
+    grid: fit::GridModel,
 }
 
 impl FrameFit {
     fn new(rec: &Recording, frame_len: usize) -> Self {
         let n_phase = phase_len(rec.signal, frame_len);
         let ms = allan::averaging_factors(&TauSpec::default(), n_phase, 1.0 / rec.sample_rate_hz);
-        let term_edfs = ms
-            .as_deref()
-            .unwrap_or_default()
-            .iter()
-            .map(|&m| fit::weighting::term_edfs(m, n_phase))
-            .collect();
-        FrameFit { ms, term_edfs }
+        let grid = fit::GridModel::new(
+            ms.as_deref().unwrap_or_default(),
+            n_phase,
+            1.0 / rec.sample_rate_hz,
+        );
+        FrameFit { ms, grid }
     }
 }
 
@@ -243,8 +242,8 @@ fn run_task(
                 n_phase,
                 m: &fit_ms,
             };
-            let fit = fit::fit_ieee952_with_edfs(&input, &params.fit, &shared.term_edfs)
-                .map_err(fit_err)?;
+            let fit =
+                fit::fit_ieee952_on_grid(&input, &params.fit, &shared.grid).map_err(fit_err)?;
             Outcome::Frame(FrameReport::new(&f, fit))
         }
         None => {

@@ -7,6 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use super::FitError;
 use super::coefficients::Term;
 use super::discrepancy::{Residuals, relative_variance};
+use super::flicker_shape::FlickerShape;
 use super::model;
 use super::nnls::nnls;
 use super::weighting::{self, Weighting};
@@ -26,6 +27,8 @@ pub(crate) struct Problem<'a> {
     pub discrepancy: bool,
     /// Inflation of independent-point statistics on this grid.
     pub dispersion: f64,
+    /// The B basis at small averaging factors and its uncertainty.
+    pub flicker: &'a FlickerShape,
 }
 
 /// Converged state of one IRLS fit.
@@ -51,7 +54,12 @@ impl Problem<'_> {
     /// Design matrix columns for `terms`.
     pub fn design(&self, terms: &[Term]) -> DMatrix<f64> {
         DMatrix::from_fn(self.tau.len(), terms.len(), |i, j| {
-            model::basis(terms[j], self.tau[i])
+            let flat = model::basis(terms[j], self.tau[i]);
+            if terms[j] == Term::B {
+                flat * self.flicker.factor(i)
+            } else {
+                flat
+            }
         })
     }
 
@@ -89,6 +97,7 @@ impl Problem<'_> {
                 }
                 _ => self.input_edf.to_vec(),
             };
+            let nu = self.with_flicker_shape(&nu, &full, &mu);
             // Once the test has failed the discrepancy stays on, so that
             // the weights cannot flip between passes.
             if self.discrepancy {
@@ -130,6 +139,26 @@ impl Problem<'_> {
             iterations,
             converged,
         })
+    }
+}
+
+impl Problem<'_> {
+    /// EDFs with the uncertainty of the B basis at small m folded in: a
+    /// relative variance u^2 with u the B share of the model times its
+    /// shape uncertainty ([`FlickerShape`]).
+    fn with_flicker_shape(&self, nu: &[f64], x: &[f64; 5], mu: &[f64]) -> Vec<f64> {
+        let b = x[Term::B.index()] * model::basis(Term::B, 1.0);
+        nu.iter()
+            .zip(mu)
+            .enumerate()
+            .map(|(i, (&e, &m))| {
+                if b <= 0.0 || m <= 0.0 {
+                    return e;
+                }
+                let u = b * self.flicker.factor(i) / m * self.flicker.uncertainty(i);
+                2.0 / (2.0 / e + u * u)
+            })
+            .collect()
     }
 }
 

@@ -9,7 +9,9 @@
 //! read-off ([`readoff`]).
 
 pub mod coefficients;
+pub mod correlation;
 pub mod discrepancy;
+pub mod flicker_shape;
 mod irls;
 pub mod model;
 pub mod nnls;
@@ -20,9 +22,11 @@ pub mod weighting;
 
 use std::collections::BTreeMap;
 
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 pub use coefficients::{Coefficients, DEFAULT_TERM, Term};
+pub use correlation::CorrelationBasis;
 pub use nnls::{NnlsError, NnlsSolution, nnls};
 pub use readoff::{ReadOff, read_off};
 pub use weighting::Weighting;
@@ -55,6 +59,44 @@ impl<'a> FitInput<'a> {
             n_phase: curve.n_phase,
             m: &curve.m,
         }
+    }
+}
+
+/// What the fit needs to know about a tau grid besides the curve: the
+/// pure-term EDFs of every point ([`weighting::term_edfs`]), the
+/// cross-tau correlation basis ([`correlation`]) and the B basis at small
+/// averaging factors ([`flicker_shape`]). All depend only on the
+/// averaging factors, the record length and the sample interval, so frames
+/// of equal length share one.
+#[derive(Debug, Clone)]
+pub struct GridModel {
+    term_edfs: Vec<[f64; 5]>,
+    correlation: CorrelationBasis,
+    flicker: flicker_shape::FlickerShape,
+}
+
+impl GridModel {
+    /// The model of averaging factors `m` over `n_phase` phase points
+    /// sampled every `tau0` seconds.
+    pub fn new(m: &[usize], n_phase: usize, tau0: f64) -> Self {
+        GridModel {
+            term_edfs: m
+                .iter()
+                .map(|&m| weighting::term_edfs(m, n_phase))
+                .collect(),
+            correlation: CorrelationBasis::new(m, n_phase, tau0),
+            flicker: flicker_shape::FlickerShape::new(m),
+        }
+    }
+
+    /// The model of the grid of `input`.
+    pub fn of(input: &FitInput) -> Self {
+        let tau0 = input
+            .tau_s
+            .first()
+            .zip(input.m.first())
+            .map_or(1.0, |(t, &m)| t / m as f64);
+        GridModel::new(input.m, input.n_phase, tau0)
     }
 }
 
@@ -98,10 +140,11 @@ pub struct FitReport {
     /// Fitted coefficients, practical units; NaN (JSON null) for a term
     /// the data do not resolve (see `unresolved`).
     pub coefficients: Coefficients,
-    /// One-sigma standard errors, practical units: the inverse Fisher
-    /// information of the Gamma likelihood with the model discrepancy in
-    /// every point's variance, times `dispersion`; NaN (JSON null) for
-    /// unresolved terms; `None` for [`Weighting::Measured`].
+    /// One-sigma standard errors, practical units: the sandwich covariance
+    /// of the weighted fit with the points' cross-tau correlation
+    /// ([`correlation`]) and the model discrepancy in every point's
+    /// variance; NaN (JSON null) for unresolved terms; `None` for
+    /// [`Weighting::Measured`].
     pub std_error: Option<Coefficients>,
     /// 68.3 % intervals of the resolved terms, practical units: the
     /// one-sigma interval of the squared coefficient, mapped through the
@@ -113,7 +156,8 @@ pub struct FitReport {
     /// Terms kept by the fit (selection may drop unsupported ones); a kept
     /// term may still be unresolved.
     pub selected_terms: Vec<Term>,
-    /// Variance inflation applied for correlated points (1 + points per octave).
+    /// Inflation of independent-point statistics on this grid (1 + points
+    /// per octave), used by term selection and the goodness-of-fit test.
     pub dispersion: f64,
     /// Relative model discrepancy delta (0 when the curve passes the
     /// goodness-of-fit test): the relative misfit, beyond the estimates'
@@ -162,30 +206,29 @@ pub enum FitError {
 
 /// Fits the IEEE Std 952 model to a measured Allan deviation curve.
 pub fn fit_ieee952(input: &FitInput, params: &FitParams) -> Result<FitReport, FitError> {
-    let term_edfs: Vec<[f64; 5]> = input
-        .m
-        .iter()
-        .map(|&m| weighting::term_edfs(m, input.n_phase))
-        .collect();
-    fit_ieee952_with_edfs(input, params, &term_edfs)
+    validate(input, params)?;
+    fit_ieee952_on_grid(input, params, &GridModel::of(input))
 }
 
-/// [`fit_ieee952`] with the pure-term EDFs of every point given
-/// ([`weighting::term_edfs`] of each `m`): they depend only on `m` and
-/// `n_phase`, so frames of equal length can share them.
-pub fn fit_ieee952_with_edfs(
+/// [`fit_ieee952`] with the grid's model given ([`GridModel`]), so that
+/// frames of equal length share it.
+pub fn fit_ieee952_on_grid(
     input: &FitInput,
     params: &FitParams,
-    term_edfs: &[[f64; 5]],
+    grid: &GridModel,
 ) -> Result<FitReport, FitError> {
     validate(input, params)?;
-    if term_edfs.len() != input.tau_s.len() {
+    if grid.term_edfs.len() != input.tau_s.len()
+        || grid.correlation.len() != input.tau_s.len()
+        || grid.flicker.len() != input.tau_s.len()
+    {
         return Err(FitError::LengthMismatch {
-            name: "term_edfs",
-            got: term_edfs.len(),
+            name: "grid model",
+            got: grid.term_edfs.len(),
             expected: input.tau_s.len(),
         });
     }
+    let term_edfs = &grid.term_edfs;
     let problem = Problem {
         tau: input.tau_s,
         avar: input.adev.iter().map(|s| s * s).collect(),
@@ -196,6 +239,7 @@ pub fn fit_ieee952_with_edfs(
         tolerance: params.tolerance,
         discrepancy: params.discrepancy && params.weighting != Weighting::Measured,
         dispersion: selection::dispersion(input.tau_s),
+        flicker: &grid.flicker,
     };
     let requested: Vec<Term> = Term::ALL
         .into_iter()
@@ -217,7 +261,7 @@ pub fn fit_ieee952_with_edfs(
     let sd_x = if measured {
         [f64::NAN; 5]
     } else {
-        squared_standard_errors(&problem, &fit, dispersion)
+        squared_standard_errors(&problem, &fit, &grid.correlation.correlation(&fit.x))
     };
     let span_s = input.n_phase.saturating_sub(1) as f64 * input.tau_s[0] / input.m[0] as f64;
     let unresolved = if measured {
@@ -333,11 +377,14 @@ fn validate(input: &FitInput, params: &FitParams) -> Result<(), FitError> {
 }
 
 /// Standard errors of the squared internal coefficients of the positive
-/// terms (NaN for the others): the inverse Fisher information
-/// A' diag(scale^2) A, with scale = 1 / sd of each point (its relative
-/// variance 2 / nu + delta^2 times mu^2), times `dispersion` for the
-/// correlation of overlapping estimates.
-fn squared_standard_errors(problem: &Problem, fit: &IrlsFit, dispersion: f64) -> [f64; 5] {
+/// terms (NaN for the others). The weighted fit solves A' W (a - A x) = 0
+/// with W = diag(scale^2), scale = 1 / sd of each point (its relative
+/// variance 2 / nu + delta^2 times mu^2). With the points' covariance
+/// Sigma = D rho D, D = diag(1 / scale), its sandwich covariance is
+/// (A'WA)^-1 A'W Sigma W A (A'WA)^-1 = B^-1 (S' rho S) B^-1 with S = scaled A
+/// and B = S'S (White, Econometrica 48, 1980; the GMWM of Guerrier et al.,
+/// JASA 108, 2013, uses the same form for wavelet variances).
+fn squared_standard_errors(problem: &Problem, fit: &IrlsFit, rho: &DMatrix<f64>) -> [f64; 5] {
     let mut out = [f64::NAN; 5];
     let positive: Vec<Term> = Term::ALL
         .into_iter()
@@ -352,11 +399,13 @@ fn squared_standard_errors(problem: &Problem, fit: &IrlsFit, dispersion: f64) ->
     for (j, n) in norms.iter().enumerate() {
         a.column_mut(j).unscale_mut(*n);
     }
-    let Some(cov) = (a.transpose() * &a).try_inverse() else {
+    let Some(bread) = (a.transpose() * &a).try_inverse() else {
         return out;
     };
+    let meat = a.transpose() * rho * &a;
+    let cov = &bread * meat * &bread;
     for (k, &t) in positive.iter().enumerate() {
-        let var_x = dispersion * cov[(k, k)] / (norms[k] * norms[k]);
+        let var_x = cov[(k, k)] / (norms[k] * norms[k]);
         out[t.index()] = var_x.max(0.0).sqrt();
     }
     out

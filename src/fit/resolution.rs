@@ -4,10 +4,12 @@
 //! term is resolved when all of these hold:
 //! - the fit kept it (NNLS and the likelihood-ratio selection left it
 //!   above zero);
-//! - its 68.3 % interval excludes zero: the squared coefficient exceeds
-//!   its standard error;
-//! - it shapes the curve: it holds the largest share of the model AVAR at
-//!   some fitted tau, or it is significant at two standard errors.
+//! - it is significant: the squared coefficient exceeds twice its standard
+//!   error (the sandwich standard error, which allows for the correlation
+//!   between taus). A looser test, such as one standard error or "it
+//!   dominates the curve somewhere", resolves B or K in about a tenth of
+//!   20 s frames whose true B or K no frame could show; those estimates sit
+//!   several times their truth.
 //!
 //! B needs a flat region: in 20 s frames of a laser gyro, N and K cover
 //! every tau and B is not resolved. The reason then says how long a
@@ -48,11 +50,11 @@ impl Resolved<'_> {
                 Some(format!(
                     "the curve over {range} does not need it (the fit sets it to zero or the likelihood-ratio test drops it)"
                 ))
-            } else if !(sd.is_finite() && x > sd) {
-                Some("its standard error exceeds its value".to_string())
-            } else if !(self.dominates_somewhere(t) || x > 2.0 * sd) {
+            } else if !sd.is_finite() {
+                Some("its standard error cannot be computed".to_string())
+            } else if x <= 2.0 * sd {
                 Some(format!(
-                    "it dominates the curve nowhere in {range} and is not significant"
+                    "it is not significant over {range} (its squared value is within two standard errors of zero)"
                 ))
             } else {
                 None
@@ -67,17 +69,6 @@ impl Resolved<'_> {
             }
         }
         out
-    }
-
-    /// Whether `term` holds the largest share of the model AVAR at some tau.
-    fn dominates_somewhere(&self, term: Term) -> bool {
-        self.tau.iter().any(|&tau| {
-            let own = self.x[term.index()] * model::basis(term, tau);
-            Term::ALL
-                .iter()
-                .filter(|&&u| u != term)
-                .all(|&u| self.x[u.index()] * model::basis(u, tau) <= own)
-        })
     }
 
     /// How long a recording B needs: B dominates where its flat level
@@ -136,7 +127,7 @@ mod tests {
         let tau: Vec<f64> = (0..40).map(|i| 0.002 * 1.17f64.powi(i)).collect();
         let x = x_of([0.5, 0.005, 0.003, 0.0, 0.0]);
         let mut sd = x.map(|v| v * 0.1);
-        // B inside two standard errors: only dominance could resolve it.
+        // B inside two standard errors.
         sd[Term::B.index()] = 0.6 * x[Term::B.index()];
         let r = Resolved {
             tau: &tau,
@@ -148,13 +139,13 @@ mod tests {
         let u = r.unresolved();
         let b = &u[&Term::B];
         assert!(
-            b.starts_with("B not resolved: it dominates the curve nowhere"),
+            b.starts_with("B not resolved: it is not significant"),
             "{b}"
         );
         assert!(b.contains("a recording of at least"), "{b}");
         // K was not fitted: set to zero.
         assert!(u[&Term::K].contains("does not need it"), "{u:?}");
-        // Q and N dominate at short and longer tau.
+        // Q and N are significant.
         assert!(
             !u.contains_key(&Term::Q) && !u.contains_key(&Term::N),
             "{u:?}"
@@ -166,7 +157,7 @@ mod tests {
         let tau: Vec<f64> = (0..30).map(|i| 0.1 * 1.3f64.powi(i)).collect();
         let x = x_of([0.0, 0.1, 1.0, 0.5, 0.0]);
         let mut sd = x.map(|v| v * 0.1);
-        sd[Term::K.index()] = 2.0 * x[Term::K.index()];
+        sd[Term::K.index()] = 0.55 * x[Term::K.index()];
         let r = Resolved {
             tau: &tau,
             x: &x,
@@ -176,6 +167,6 @@ mod tests {
         };
         let u = r.unresolved();
         assert_eq!(u.keys().copied().collect::<Vec<_>>(), [Term::K]);
-        assert!(u[&Term::K].contains("standard error exceeds"), "{u:?}");
+        assert!(u[&Term::K].contains("within two standard errors"), "{u:?}");
     }
 }

@@ -1,0 +1,314 @@
+//! Correlation between the overlapping Allan variance estimates of one
+//! curve at different taus, for a given mixture of IEEE 952 noise terms.
+//!
+//! Estimates at tau and 2 tau share half their data, so a curve of 10
+//! points per decade holds far less information than its point count
+//! suggests; a fit that treats the points as independent reports standard
+//! errors that are several times too small. This module gives the
+//! large-sample correlation matrix that the fit's sandwich covariance
+//! ([`super::covariance`]) needs.
+//!
+//! The Allan filter output at averaging factor m is a linear filter of the
+//! rate samples with |H_m(f)|^2 = 2 sin^4(pi m f) / (m^2 sin^2(pi f)) (f in
+//! cycles per sample). For a Gaussian process with two-sided rate PSD S(f),
+//! the covariance of two overlapping AVAR estimates, each an average of M
+//! squared filter outputs, is for long records (the large-sample result
+//! for quadratic forms of a Gaussian process; Percival & Walden, *Wavelet
+//! Methods for Time Series Analysis*, 2000, ch. 8, use it for wavelet
+//! variances, of which the Allan variance is the Haar case)
+//!
+//!   Cov(a_i, a_j) = 2 / max(M_i, M_j) * integral over |f| < 1/2 of
+//!                   |H_i(f)|^2 |H_j(f)|^2 S(f)^2 df.
+//!
+//! S(f) is the sum of the IEEE Std 952-1997 Annex C spectra of the fitted
+//! terms, per unit squared internal coefficient and with tau0 = 1:
+//! Q 4 sin^2(pi f), N 1, B 1 / (2 pi f), K 1 / (2 pi f)^2, with 2 pi f read
+//! as 2 sin(pi f), the form of sampled power-law noise. The rate ramp R is
+//! deterministic and has no spectrum; its points keep the correlation of the
+//! noise beneath.
+//!
+//! S^2 is a quadratic form in the coefficients, so the integral splits
+//! into ten coefficient-free parts per pair of points (one per pair of
+//! terms). They depend only on the averaging factors and the record
+//! length, and frames of equal length share them.
+//!
+//! The integral runs over log-spaced cells. Within a cell the smooth
+//! factors (envelopes and spectra) are taken at its centre, and the
+//! oscillating factors sin^4(pi m_i f) sin^4(pi m_j f) are averaged exactly
+//! through their cosine expansion, so the rule stays accurate whether a
+//! cell holds a small fraction of a period or thousands of them.
+
+use nalgebra::DMatrix;
+
+/// Pairs (k, l), k <= l, of the noise terms with a spectrum (Q, N, B, K
+/// as 0-3).
+const PAIRS: [(usize, usize); 10] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (0, 3),
+    (1, 1),
+    (1, 2),
+    (1, 3),
+    (2, 2),
+    (2, 3),
+    (3, 3),
+];
+/// Cells per decade of frequency.
+const CELLS_PER_DECADE: f64 = 160.0;
+/// The lowest cell edge, as a fraction of 1 / m_max.
+const LOWEST: f64 = 1e-4;
+/// Below this many periods per cell, an oscillating factor is taken at the
+/// cell centre (the expansion would cancel catastrophically there).
+const SLOW: f64 = 0.01;
+/// A cosine with more periods than this in a cell averages to ~0 there.
+const FAST: f64 = 60.0;
+/// Coefficients of sin^4 x = 3/8 - cos(2x)/2 + cos(4x)/8.
+const SIN4: [f64; 3] = [0.375, -0.5, 0.125];
+
+/// The coefficient-free parts of the cross-tau covariance of one grid.
+#[derive(Debug, Clone)]
+pub struct CorrelationBasis {
+    /// Sample interval (s): converts the fit's coefficients to tau0 = 1.
+    tau0: f64,
+    /// One symmetric matrix per entry of [`PAIRS`].
+    parts: Vec<DMatrix<f64>>,
+    /// sqrt(min(M_i, M_j) / max(M_i, M_j)), M the number of overlapping
+    /// terms of each estimate.
+    overlap: DMatrix<f64>,
+}
+
+impl CorrelationBasis {
+    /// The basis for averaging factors `m` (increasing) of a curve of
+    /// `n_phase` phase points sampled every `tau0` seconds.
+    pub fn new(m: &[usize], n_phase: usize, tau0: f64) -> Self {
+        let n = m.len();
+        let mut parts = vec![DMatrix::zeros(n, n); PAIRS.len()];
+        let m_max = m.iter().copied().max().unwrap_or(1).max(1) as f64;
+        let lowest = LOWEST / m_max;
+        let decades = (0.5 / lowest).log10();
+        let cells = (decades * CELLS_PER_DECADE).ceil().max(1.0) as usize;
+        let step = (0.5 / lowest).ln() / cells as f64;
+        let mf: Vec<f64> = m.iter().map(|&v| v as f64).collect();
+        let mut cell = Cell::new(n);
+        // The slab [0, lowest] at its midpoint: only K x K is not
+        // negligible there, and it is flat.
+        cell.eval(&mf, 0.0, lowest, &mut parts);
+        for c in 0..cells {
+            let a = lowest * (step * c as f64).exp();
+            let b = lowest * (step * (c + 1) as f64).exp();
+            cell.eval(&mf, a, b, &mut parts);
+        }
+        for p in &mut parts {
+            p.fill_lower_triangle_with_upper_triangle();
+        }
+        let count: Vec<f64> = m
+            .iter()
+            .map(|&v| n_phase.saturating_sub(2 * v).max(1) as f64)
+            .collect();
+        let overlap = DMatrix::from_fn(n, n, |i, j| {
+            (count[i].min(count[j]) / count[i].max(count[j])).sqrt()
+        });
+        CorrelationBasis {
+            tau0,
+            parts,
+            overlap,
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.overlap.nrows()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The correlation matrix of the estimates under the model `x`
+    /// (squared internal coefficients Q, N, B, K, R, tau in s). Points the
+    /// model gives no noise at are uncorrelated with the rest.
+    pub fn correlation(&self, x: &[f64; 5]) -> DMatrix<f64> {
+        let n = self.len();
+        // Coefficients with tau0 = 1: AVAR Q^2 3 / tau^2, N^2 / tau, B, K^2 tau.
+        let t0 = self.tau0;
+        let xs = [
+            x[0].max(0.0) / (t0 * t0),
+            x[1].max(0.0) / t0,
+            x[2].max(0.0),
+            x[3].max(0.0) * t0,
+        ];
+        let mut cov = DMatrix::zeros(n, n);
+        for (part, &(k, l)) in self.parts.iter().zip(PAIRS.iter()) {
+            let w = xs[k] * xs[l] * if k == l { 1.0 } else { 2.0 };
+            if w > 0.0 {
+                cov += part * w;
+            }
+        }
+        let sd: Vec<f64> = (0..n).map(|i| cov[(i, i)].max(0.0).sqrt()).collect();
+        DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0
+            } else if sd[i] > 0.0 && sd[j] > 0.0 {
+                (cov[(i, j)] / (sd[i] * sd[j])).clamp(-1.0, 1.0) * self.overlap[(i, j)]
+            } else {
+                0.0
+            }
+        })
+    }
+}
+
+/// Per-cell work space: the oscillating factor of each point at the cell
+/// centre and its sines and cosines at the cell edges.
+struct Cell {
+    point: Vec<f64>,
+    mean: Vec<f64>,
+    /// sin and cos of 2 pi m f and 4 pi m f at the edges a and b.
+    trig: Vec<[[f64; 4]; 2]>,
+}
+
+impl Cell {
+    fn new(n: usize) -> Self {
+        Cell {
+            point: vec![0.0; n],
+            mean: vec![0.0; n],
+            trig: vec![[[0.0; 4]; 2]; n],
+        }
+    }
+
+    /// Adds the cell [a, b] to every part.
+    fn eval(&mut self, m: &[f64], a: f64, b: f64, parts: &mut [DMatrix<f64>]) {
+        use std::f64::consts::PI;
+        let w = b - a;
+        let c = 0.5 * (a + b);
+        // Discrete-time forms, 2 sin(pi f) in place of 2 pi f: sampled
+        // flicker (Kasdin, Proc. IEEE 83, 1995) and a sampled random walk.
+        let d = 2.0 * (PI * c).sin();
+        let spectra = [d * d, 1.0, 1.0 / d, 1.0 / (d * d)];
+        let products: Vec<f64> = PAIRS
+            .iter()
+            .map(|&(k, l)| spectra[k] * spectra[l])
+            .collect();
+        let s2 = (PI * c).sin().powi(2);
+        let envelope: Vec<f64> = m.iter().map(|&mi| 2.0 / (mi * mi * s2)).collect();
+        for (i, &mi) in m.iter().enumerate() {
+            self.point[i] = (PI * mi * c).sin().powi(4);
+            if mi * w < SLOW {
+                self.mean[i] = self.point[i];
+                continue;
+            }
+            for (e, f) in [a, b].into_iter().enumerate() {
+                let (s1, c1) = (2.0 * PI * mi * f).sin_cos();
+                self.trig[i][e] = [s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1];
+            }
+            self.mean[i] = SIN4[0]
+                + SIN4[1] * cos_mean(self.trig[i], 0, mi, w)
+                + SIN4[2] * cos_mean(self.trig[i], 2, 2.0 * mi, w);
+        }
+        let n = m.len();
+        for i in 0..n {
+            for j in i..n {
+                let slow_i = m[i] * w < SLOW;
+                let slow_j = m[j] * w < SLOW;
+                let osc = match (slow_i, slow_j) {
+                    (true, true) => self.point[i] * self.point[j],
+                    (true, false) => self.point[i] * self.mean[j],
+                    (false, true) => self.mean[i] * self.point[j],
+                    (false, false) => self.pair_mean(i, j, m, w),
+                };
+                let g = w * osc * envelope[i] * envelope[j];
+                if g == 0.0 {
+                    continue;
+                }
+                for (part, p) in parts.iter_mut().zip(&products) {
+                    part[(i, j)] += g * p;
+                }
+            }
+        }
+    }
+
+    /// Cell mean of sin^4(pi m_i f) sin^4(pi m_j f): the product of the
+    /// two cosine expansions, each product of cosines split into the sum
+    /// and difference frequencies.
+    fn pair_mean(&self, i: usize, j: usize, m: &[f64], w: f64) -> f64 {
+        let mut total = 0.0;
+        for (p, a_p) in SIN4.iter().enumerate() {
+            for (q, a_q) in SIN4.iter().enumerate() {
+                let coef = a_p * a_q;
+                if p == 0 && q == 0 {
+                    total += coef;
+                    continue;
+                }
+                let k_i = p as f64 * m[i];
+                let k_j = q as f64 * m[j];
+                // cos(x) cos(y) = (cos(x + y) + cos(x - y)) / 2.
+                for sign in [1.0, -1.0] {
+                    let k = k_i + sign * k_j;
+                    total += 0.5 * coef * self.combined_mean(i, p, j, q, sign, k, w);
+                }
+            }
+        }
+        total
+    }
+
+    /// Cell mean of cos(2 pi (p m_i + sign q m_j) f), from the edge sines
+    /// and cosines by angle addition.
+    #[allow(clippy::too_many_arguments)]
+    fn combined_mean(
+        &self,
+        i: usize,
+        p: usize,
+        j: usize,
+        q: usize,
+        sign: f64,
+        k: f64,
+        w: f64,
+    ) -> f64 {
+        if (k * w).abs() > FAST {
+            return 0.0;
+        }
+        let edge = |e: usize| -> (f64, f64) {
+            let (si, ci) = harmonic(self.trig[i][e], p);
+            let (sj, cj) = harmonic(self.trig[j][e], q);
+            // sin and cos of (x + sign y).
+            (si * cj + sign * ci * sj, ci * cj - sign * si * sj)
+        };
+        let (sa, ca) = edge(0);
+        let (sb, cb) = edge(1);
+        if (k * w).abs() < 1e-3 {
+            0.5 * (ca + cb)
+        } else {
+            (sb - sa) / (2.0 * std::f64::consts::PI * k * w)
+        }
+    }
+}
+
+/// sin and cos of p times the base angle (p = 0, 1, 2).
+fn harmonic(t: [f64; 4], p: usize) -> (f64, f64) {
+    match p {
+        0 => (0.0, 1.0),
+        1 => (t[0], t[1]),
+        _ => (t[2], t[3]),
+    }
+}
+
+/// Cell mean of cos(2 pi k f) for k = m (offset 0) or 2 m (offset 2).
+fn cos_mean(t: [[f64; 4]; 2], offset: usize, k: f64, w: f64) -> f64 {
+    if k * w > FAST {
+        return 0.0;
+    }
+    (t[1][offset] - t[0][offset]) / (2.0 * std::f64::consts::PI * k * w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_single_point_is_correlated_only_with_itself() {
+        let basis = CorrelationBasis::new(&[10], 10_000, 0.01);
+        let rho = basis.correlation(&[0.0, 1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(rho.shape(), (1, 1));
+        assert_eq!(rho[(0, 0)], 1.0);
+    }
+}
