@@ -157,6 +157,9 @@ async function fleetPage() {
 }
 
 // ----------------------------------------------------------------- gyro
+// The fewest points a grey model forecasts from (grey::gm11::MIN_POINTS).
+const MIN_FORECAST_POINTS = 4;
+
 async function gyroPage(serial) {
   const s = encodeURIComponent(serial);
   const [g, jobs] = await Promise.all([api("/v1/gyros/" + s), api("/v1/jobs?limit=200&serial=" + s)]);
@@ -175,8 +178,19 @@ async function gyroPage(serial) {
     coefs, el("h2", { text: "Runs" }), runList, el("h2", { text: "Histories and forecasts" }), charts);
   for (const a of g.axes) {
     for (const c of ["N", "B"]) {
+      const label = `${c}, axis ${a.axis}: history, smoothed, fit and forecast`;
+      // A term no frame resolves has no history to forecast: say so rather
+      // than ask for a forecast the server must refuse.
+      const h = await api(`/v1/gyros/${s}/coefficients?` + new URLSearchParams({ axis: a.axis, coef: c }));
+      if (h.points.length < MIN_FORECAST_POINTS) {
+        const box = el("figure", { class: "chart", "data-chart": label });
+        box.append(el("figcaption", { class: "muted", text: label }),
+          el("p", { class: "muted", text: `${c} is resolved in ${h.points.length} frame${h.points.length === 1 ? "" : "s"}; a forecast needs ${MIN_FORECAST_POINTS} (the run pages say why).` }));
+        charts.append(box);
+        continue;
+      }
       const q = new URLSearchParams({ axis: a.axis, coef: c, model: "improved", horizon: "30" });
-      charts.append(await chart(`/v1/gyros/${s}/forecast.svg?` + q, `${c}, axis ${a.axis}: history, smoothed, fit and forecast`));
+      charts.append(await chart(`/v1/gyros/${s}/forecast.svg?` + q, label));
     }
   }
 }
