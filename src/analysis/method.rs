@@ -22,7 +22,11 @@ use serde::Serialize;
 ///   the B basis at averaging factors 1-10 midway between averaged and
 ///   discrete-time flicker, with that ambiguity in the weights
 ///   (`fit::flicker_shape`).
-pub const METHOD_VERSION: u32 = 3;
+/// - 4: the EDF of a point where several terms mix combines their spreads
+///   with the spectral correlation between them (`fit::weighting::
+///   mixture_edf`) instead of adding them linearly, which overstated the
+///   variance where terms cross (N in laser gyros).
+pub const METHOD_VERSION: u32 = 4;
 
 /// The method as an analysis report names it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

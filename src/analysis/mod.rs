@@ -132,13 +132,17 @@ pub fn analyze(
             }))
         })
         .collect();
-    // Every frame has the same length, so the same grid and pure-term EDFs.
-    let frame_fit = frames.first().map(|f| FrameFit::new(rec, f.len));
+    // Every frame has the same length, and so has every axis's whole run:
+    // one fit grid and model for each, built side by side.
+    let (whole_fit, frame_fit) = rayon::join(
+        || SharedGrid::new(rec, rec.n_samples()),
+        || frames.first().map(|f| SharedGrid::new(rec, f.len)),
+    );
     let done = AtomicUsize::new(0);
     let outcomes: Vec<Outcome> = tasks
         .par_iter()
         .map(|task| {
-            let outcome = run_task(rec, params, *task, frame_fit.as_ref());
+            let outcome = run_task(rec, params, *task, &whole_fit, frame_fit.as_ref());
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(n as f64 / tasks.len() as f64);
             outcome
@@ -170,22 +174,23 @@ pub fn analyze(
     Ok(AnalysisReport::new(rec, params, axes, warnings))
 }
 
-/// The tau grid and its fit model shared by all frames.
-struct FrameFit {
+/// The fit's tau grid (the dense default) and its fit model, shared by all
+/// curves of one length.
+struct SharedGrid {
     ms: Result<Vec<usize>, AllanError>,
     grid: fit::GridModel,
 }
 
-impl FrameFit {
-    fn new(rec: &Recording, frame_len: usize) -> Self {
-        let n_phase = phase_len(rec.signal, frame_len);
+impl SharedGrid {
+    fn new(rec: &Recording, len: usize) -> Self {
+        let n_phase = phase_len(rec.signal, len);
         let ms = allan::averaging_factors(&TauSpec::default(), n_phase, 1.0 / rec.sample_rate_hz);
         let grid = fit::GridModel::new(
             ms.as_deref().unwrap_or_default(),
             n_phase,
             1.0 / rec.sample_rate_hz,
         );
-        FrameFit { ms, grid }
+        SharedGrid { ms, grid }
     }
 }
 
@@ -201,7 +206,8 @@ fn run_task(
     rec: &Recording,
     params: &AnalysisParams,
     task: Task,
-    frame_fit: Option<&FrameFit>,
+    whole_fit: &SharedGrid,
+    frame_fit: Option<&SharedGrid>,
 ) -> Result<Outcome, AnalysisError> {
     let axis = &rec.axes[task.axis];
     let (values, span) = match task.frame {
@@ -247,10 +253,14 @@ fn run_task(
             Outcome::Frame(FrameReport::new(&f, fit))
         }
         None => {
-            let fit_ms = allan::averaging_factors(&fit_grid, n_phase, tau0).map_err(allan_err)?;
+            let fit_ms = whole_fit.ms.clone().map_err(allan_err)?;
             let fit_curve = allan::oadev_curve(series, tau0, &fit_ms).map_err(allan_err)?;
-            let fit = fit::fit_ieee952(&FitInput::from_curve(&fit_curve), &params.fit)
-                .map_err(fit_err)?;
+            let fit = fit::fit_ieee952_on_grid(
+                &FitInput::from_curve(&fit_curve),
+                &params.fit,
+                &whole_fit.grid,
+            )
+            .map_err(fit_err)?;
             let mut curve = if params.taus == fit_grid {
                 fit_curve
             } else {

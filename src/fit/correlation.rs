@@ -125,6 +125,40 @@ impl CorrelationBasis {
         self.len() == 0
     }
 
+    /// For every point, the correlation between the estimation errors that
+    /// each pair of terms contributes to it: r_kl = P_kl / sqrt(P_kk P_ll)
+    /// with P_kl the (k, l) part of the point's variance. The variance of a
+    /// mixture is then sum_kl r_kl sd_k sd_l with sd_t the spread of term t
+    /// alone ([`super::weighting::mixture_edf`]). Indexed Q, N, B, K, R;
+    /// the ramp R takes the correlations of K, whose EDF it uses.
+    pub fn term_correlation(&self) -> Vec<[[f64; 5]; 5]> {
+        let index = |k: usize, l: usize| {
+            let (k, l) = (k.min(3).min(l.min(3)), k.min(3).max(l.min(3)));
+            PAIRS
+                .iter()
+                .position(|&p| p == (k, l))
+                .expect("pair of spectral terms")
+        };
+        (0..self.len())
+            .map(|i| {
+                let mut r = [[1.0; 5]; 5];
+                for (k, row) in r.iter_mut().enumerate() {
+                    for (l, value) in row.iter_mut().enumerate() {
+                        let (pk, pl) = (
+                            self.parts[index(k, k)][(i, i)],
+                            self.parts[index(l, l)][(i, i)],
+                        );
+                        let pkl = self.parts[index(k, l)][(i, i)];
+                        if pk > 0.0 && pl > 0.0 && k.min(3) != l.min(3) {
+                            *value = (pkl / (pk * pl).sqrt()).clamp(0.0, 1.0);
+                        }
+                    }
+                }
+                r
+            })
+            .collect()
+    }
+
     /// The correlation matrix of the estimates under the model `x`
     /// (squared internal coefficients Q, N, B, K, R, tau in s). Points the
     /// model gives no noise at are uncorrelated with the rest.

@@ -19,6 +19,9 @@ pub(crate) struct Problem<'a> {
     pub input_edf: &'a [f64],
     /// Pure-term EDF per point ([`weighting::term_edfs`]).
     pub term_edfs: Vec<[f64; 5]>,
+    /// Correlation between the terms' estimation errors per point
+    /// ([`super::CorrelationBasis::term_correlation`]).
+    pub term_correlation: &'a [[[f64; 5]; 5]],
     pub weighting: Weighting,
     pub max_iterations: usize,
     pub tolerance: f64,
@@ -92,9 +95,13 @@ impl Problem<'_> {
         while !converged && iterations < self.max_iterations {
             let full = expand(terms, &x);
             let nu = match self.weighting {
-                Weighting::ModelEdf => {
-                    weighting::model_edf(&full, self.tau, &self.term_edfs, self.input_edf)
-                }
+                Weighting::ModelEdf => weighting::model_edf(
+                    &full,
+                    self.tau,
+                    &self.term_edfs,
+                    self.term_correlation,
+                    self.input_edf,
+                ),
                 _ => self.input_edf.to_vec(),
             };
             let nu = self.with_flicker_shape(&nu, &full, &mu);

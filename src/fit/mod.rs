@@ -71,6 +71,7 @@ impl<'a> FitInput<'a> {
 #[derive(Debug, Clone)]
 pub struct GridModel {
     term_edfs: Vec<[f64; 5]>,
+    term_correlation: Vec<[[f64; 5]; 5]>,
     correlation: CorrelationBasis,
     flicker: flicker_shape::FlickerShape,
 }
@@ -79,14 +80,26 @@ impl GridModel {
     /// The model of averaging factors `m` over `n_phase` phase points
     /// sampled every `tau0` seconds.
     pub fn new(m: &[usize], n_phase: usize, tau0: f64) -> Self {
+        let correlation = CorrelationBasis::new(m, n_phase, tau0);
         GridModel {
             term_edfs: m
                 .iter()
                 .map(|&m| weighting::term_edfs(m, n_phase))
                 .collect(),
-            correlation: CorrelationBasis::new(m, n_phase, tau0),
+            term_correlation: correlation.term_correlation(),
+            correlation,
             flicker: flicker_shape::FlickerShape::new(m),
         }
+    }
+
+    /// Number of points of the grid (every part is built from the same
+    /// averaging factors, so all have this length).
+    pub fn len(&self) -> usize {
+        self.term_edfs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.term_edfs.is_empty()
     }
 
     /// The model of the grid of `input`.
@@ -218,13 +231,10 @@ pub fn fit_ieee952_on_grid(
     grid: &GridModel,
 ) -> Result<FitReport, FitError> {
     validate(input, params)?;
-    if grid.term_edfs.len() != input.tau_s.len()
-        || grid.correlation.len() != input.tau_s.len()
-        || grid.flicker.len() != input.tau_s.len()
-    {
+    if grid.len() != input.tau_s.len() {
         return Err(FitError::LengthMismatch {
             name: "grid model",
-            got: grid.term_edfs.len(),
+            got: grid.len(),
             expected: input.tau_s.len(),
         });
     }
@@ -234,6 +244,7 @@ pub fn fit_ieee952_on_grid(
         avar: input.adev.iter().map(|s| s * s).collect(),
         input_edf: input.edf,
         term_edfs: term_edfs.to_vec(),
+        term_correlation: &grid.term_correlation,
         weighting: params.weighting,
         max_iterations: params.max_iterations,
         tolerance: params.tolerance,

@@ -48,19 +48,22 @@ pub fn term_edfs(m: usize, n_phase: usize) -> [f64; 5] {
 }
 
 /// EDF of a mixture whose per-term AVAR contributions are `parts`, from the
-/// pure-term EDFs `edfs` (see [`term_edfs`]).
+/// pure-term EDFs `edfs` (see [`term_edfs`]) and the correlation `r`
+/// between the terms' estimation errors at the point
+/// ([`super::CorrelationBasis::term_correlation`]).
 ///
-/// The estimator's standard deviation is combined linearly,
-/// mu / sqrt(nu) = sum_t mu_t / sqrt(nu_t), which is exact when all parts
-/// share one spectral type and otherwise lies between the independent and
-/// fully correlated cases. Returns `None` when a contributing term has no
-/// finite EDF.
-pub fn mixture_edf(parts: &[f64; 5], edfs: &[f64; 5]) -> Option<f64> {
+/// Term t alone has relative spread s_t = share_t sqrt(2 / nu_t); the
+/// mixture's is sqrt(sum_kl r_kl s_k s_l), since the estimator is one
+/// quadratic form of the summed noise. With r = 1 this is the linear sum
+/// of spreads, an upper bound (Cauchy-Schwarz) that overstated the
+/// variance where two terms cross, e.g. N in a quantization-dominated
+/// laser gyro. Returns `None` when a contributing term has no finite EDF.
+pub fn mixture_edf(parts: &[f64; 5], edfs: &[f64; 5], r: &[[f64; 5]; 5]) -> Option<f64> {
     let total: f64 = parts.iter().sum();
     if total.is_nan() || total <= 0.0 {
         return None;
     }
-    let mut spread = 0.0;
+    let mut spread = [0.0; 5];
     for t in Term::ALL {
         let share = parts[t.index()] / total;
         if share <= 0.0 {
@@ -70,17 +73,32 @@ pub fn mixture_edf(parts: &[f64; 5], edfs: &[f64; 5]) -> Option<f64> {
         if !(nu.is_finite() && nu > 0.0) {
             return None;
         }
-        spread += share / nu.sqrt();
+        spread[t.index()] = share / nu.sqrt();
     }
-    (spread > 0.0).then(|| spread.powi(-2))
+    let mut variance = 0.0;
+    for (k, row) in r.iter().enumerate() {
+        for (l, r_kl) in row.iter().enumerate() {
+            variance += r_kl * spread[k] * spread[l];
+        }
+    }
+    (variance > 0.0).then(|| 1.0 / variance)
 }
 
 /// EDF per fitted point for the model `x` (squared internal coefficients);
 /// falls back to the caller's EDF where the mixture EDF is undefined.
-pub fn model_edf(x: &[f64; 5], tau: &[f64], edfs: &[[f64; 5]], input_edf: &[f64]) -> Vec<f64> {
+pub fn model_edf(
+    x: &[f64; 5],
+    tau: &[f64],
+    edfs: &[[f64; 5]],
+    term_correlation: &[[[f64; 5]; 5]],
+    input_edf: &[f64],
+) -> Vec<f64> {
     tau.iter()
         .zip(edfs)
+        .zip(term_correlation)
         .zip(input_edf)
-        .map(|((&t, e), &fallback)| mixture_edf(&model::contributions(x, t), e).unwrap_or(fallback))
+        .map(|(((&t, e), r), &fallback)| {
+            mixture_edf(&model::contributions(x, t), e, r).unwrap_or(fallback)
+        })
         .collect()
 }
