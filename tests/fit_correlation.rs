@@ -54,10 +54,12 @@ fn monte_carlo(c: Coefficients, ms: &[usize]) -> Vec<Vec<f64>> {
 }
 
 fn check(name: &str, c: Coefficients) {
-    check_on(name, c, &M);
+    check_on(name, c, &M, 0.1);
 }
 
-fn check_on(name: &str, c: Coefficients, ms: &[usize]) {
+/// Fails when any predicted correlation is `tolerance` or more from the
+/// simulated one.
+fn check_on(name: &str, c: Coefficients, ms: &[usize], tolerance: f64) {
     let basis = CorrelationBasis::new(ms, SAMPLES + 1, 1.0 / RATE_HZ);
     let rho = basis.correlation(&model::squared_internal(&c));
     let mc = monte_carlo(c, ms);
@@ -91,7 +93,7 @@ fn check_on(name: &str, c: Coefficients, ms: &[usize]) {
         );
     }
     assert!(
-        d < 0.1,
+        d < tolerance,
         "{name}: m = {} and {}: predicted {:.3}, simulated {:.3}",
         ms[i],
         ms[j],
@@ -139,9 +141,13 @@ fn a_mixture_of_all_four() {
 
 #[test]
 fn long_taus_with_few_overlapping_terms() {
-    check_on("K long", coefficients(0.0, 0.0, 0.0, 200.0), &M_LONG);
-    check_on("N long", coefficients(0.0, 0.5, 0.0, 0.0), &M_LONG);
-    check_on("B long", coefficients(0.0, 0.0, 20.0, 0.0), &M_LONG);
+    // Correlations here are 0.3-0.95, with sample standard errors of
+    // 0.003-0.023. The large-sample formula alone fell 0.08-0.1 short at
+    // m = 724-1024 of 4096 samples; the finite-record factor must close
+    // most of that gap.
+    check_on("K long", coefficients(0.0, 0.0, 0.0, 200.0), &M_LONG, 0.07);
+    check_on("N long", coefficients(0.0, 0.5, 0.0, 0.0), &M_LONG, 0.07);
+    check_on("B long", coefficients(0.0, 0.0, 20.0, 0.0), &M_LONG, 0.07);
 }
 
 /// Relative variance Var(a) / E(a)^2 of the simulated AVAR estimates

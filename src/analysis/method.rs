@@ -25,7 +25,10 @@ use serde::Serialize;
 /// - 4: the EDF of a point where several terms mix combines their spreads
 ///   with the spectral correlation between them (`fit::weighting::
 ///   mixture_edf`) instead of adding them linearly, which overstated the
-///   variance where terms cross (N in laser gyros).
+///   variance where terms cross (N in laser gyros); the cross-tau
+///   correlation with the finite record's exact factor for white noise
+///   (`fit::correlation`), which the large-sample formula undercounted by
+///   up to 0.1 at long taus.
 pub const METHOD_VERSION: u32 = 4;
 
 /// The method as an analysis report names it.

@@ -32,6 +32,12 @@
 //! terms). They depend only on the averaging factors and the record
 //! length, and frames of equal length share them.
 //!
+//! At long taus the filter outputs are correlated over a good part of the
+//! record, and the large-sample formula undercounts the correlation (by up
+//! to 0.1 at a quarter of the record). Each correlation is therefore scaled
+//! by the finite-record factor of white noise, exact for that spectrum
+//! ([`finite_record_factor`]), in place of sqrt(min(M) / max(M)).
+//!
 //! The integral runs over log-spaced cells. Within a cell the smooth
 //! factors (envelopes and spectra) are taken at its centre, and the
 //! oscillating factors sin^4(pi m_i f) sin^4(pi m_j f) are averaged exactly
@@ -73,8 +79,9 @@ pub struct CorrelationBasis {
     tau0: f64,
     /// One symmetric matrix per entry of [`PAIRS`].
     parts: Vec<DMatrix<f64>>,
-    /// sqrt(min(M_i, M_j) / max(M_i, M_j)), M the number of overlapping
-    /// terms of each estimate.
+    /// What the record's finite length does to each correlation
+    /// ([`finite_record_factor`]); sqrt(min(M_i, M_j) / max(M_i, M_j)) in
+    /// the large-sample limit, M the number of overlapping terms.
     overlap: DMatrix<f64>,
 }
 
@@ -107,7 +114,11 @@ impl CorrelationBasis {
             .map(|&v| n_phase.saturating_sub(2 * v).max(1) as f64)
             .collect();
         let overlap = DMatrix::from_fn(n, n, |i, j| {
-            (count[i].min(count[j]) / count[i].max(count[j])).sqrt()
+            if i == j {
+                1.0
+            } else {
+                finite_record_factor(mf[i], mf[j], count[i], count[j])
+            }
         });
         CorrelationBasis {
             tau0,
@@ -334,9 +345,100 @@ fn cos_mean(t: [[f64; 4]; 2], offset: usize, k: f64, w: f64) -> f64 {
     (t[1][offset] - t[0][offset]) / (2.0 * std::f64::consts::PI * k * w)
 }
 
+/// The factor that turns the spectral correlation shape of two estimates
+/// (a property of the two filters and the spectrum alone) into their
+/// correlation in a record of finite length, computed exactly for white
+/// rate noise and applied to every spectrum.
+///
+/// Estimate i averages M_i squared filter outputs y_i(s), s = 0..M_i, and
+/// Cov(a_i, a_j) = 2 / (M_i M_j) sum_(s, t) R_ij(t - s)^2 for Gaussian noise,
+/// with R_ij(l) = Cov(y_i(s), y_j(s + l)). Grouping the pairs by lag,
+/// sum_(s, t) = sum_l c_ij(l) R_ij(l)^2 with c_ij(l) the number of pairs at
+/// lag l. The large-sample formula takes c = min(M_i, M_j) at every lag;
+/// at long taus R spans a good part of the record and c falls off at the
+/// edges, more for a variance (no window of full count) than for a
+/// covariance, so the true correlation is higher. Here, for white noise,
+/// R_ij is the overlap of the two filters' +-1 boxes, piecewise linear in
+/// l, and c_ij(l) = min(M_i, M_j - l) - max(0, -l) is piecewise linear too:
+/// their product c R^2 is a cubic between breakpoints, which Simpson's
+/// rule integrates exactly (l taken as continuous, which is exact to
+/// O(1 / m)). The factor is rho_exact / rho_shape, with rho_shape the
+/// correlation of the two filters' outputs alone.
+fn finite_record_factor(m_i: f64, m_j: f64, count_i: f64, count_j: f64) -> f64 {
+    let exact = lag_sum(m_i, m_j, Counts::Exact(count_i, count_j))
+        / (lag_sum(m_i, m_i, Counts::Exact(count_i, count_i))
+            * lag_sum(m_j, m_j, Counts::Exact(count_j, count_j)))
+        .sqrt();
+    let shape = lag_sum(m_i, m_j, Counts::Flat)
+        / (lag_sum(m_i, m_i, Counts::Flat) * lag_sum(m_j, m_j, Counts::Flat)).sqrt();
+    if exact.is_finite() && shape > 0.0 {
+        exact / shape
+    } else {
+        (count_i.min(count_j) / count_i.max(count_j)).sqrt()
+    }
+}
+
+/// How the pairs of a lag are counted in [`lag_sum`].
+#[derive(Clone, Copy)]
+enum Counts {
+    /// The numbers of terms of the two estimates.
+    Exact(f64, f64),
+    /// One per lag: the filters' own correlation.
+    Flat,
+}
+
+/// Integral over the lag l of c(l) g(l)^2, g the overlap of the Allan
+/// filters of factors m_i and m_j (boxes -1 on [0, m) and +1 on [m, 2m))
+/// with the second shifted by l.
+fn lag_sum(m_i: f64, m_j: f64, counts: Counts) -> f64 {
+    let overlap = |a0: f64, a1: f64, b0: f64, b1: f64| (a1.min(b1) - a0.max(b0)).max(0.0);
+    let g = |l: f64| {
+        let (a, b) = ([0.0, m_i, 2.0 * m_i], [l, l + m_j, l + 2.0 * m_j]);
+        overlap(a[0], a[1], b[0], b[1])
+            - overlap(a[0], a[1], b[1], b[2])
+            - overlap(a[1], a[2], b[0], b[1])
+            + overlap(a[1], a[2], b[1], b[2])
+    };
+    let c = |l: f64| match counts {
+        Counts::Exact(ci, cj) => (ci.min(cj - l) - (-l).max(0.0)).max(0.0),
+        Counts::Flat => 1.0,
+    };
+    let mut breaks: Vec<f64> = Vec::with_capacity(13);
+    for a in [0.0, m_i, 2.0 * m_i] {
+        for b in [0.0, m_j, 2.0 * m_j] {
+            breaks.push(a - b);
+        }
+    }
+    if let Counts::Exact(ci, cj) = counts {
+        breaks.extend([0.0, cj - ci, cj, -ci]);
+    }
+    let (lo, hi) = (-2.0 * m_j, 2.0 * m_i);
+    breaks.retain(|b| (lo..=hi).contains(b));
+    breaks.extend([lo, hi]);
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let f = |l: f64| c(l) * g(l).powi(2);
+    breaks
+        .windows(2)
+        .map(|w| (w[1] - w[0]) / 6.0 * (f(w[0]) + 4.0 * f(0.5 * (w[0] + w[1])) + f(w[1])))
+        .sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_finite_record_factor_has_the_large_sample_limit_and_exceeds_it_at_long_taus() {
+        // A long record: the counts' square-root ratio.
+        let (ci, cj) = (1e8 - 20.0, 1e8 - 40.0);
+        let f = finite_record_factor(10.0, 20.0, ci, cj);
+        assert!((f - (cj / ci).sqrt()).abs() < 1e-6, "{f}");
+        // m = 724 and 1024 of 4097 phase points: counts 2649 and 2049.
+        let f = finite_record_factor(724.0, 1024.0, 2649.0, 2049.0);
+        let limit = (2049.0_f64 / 2649.0).sqrt();
+        assert!(f > limit + 0.05 && f <= 1.2, "{f} vs {limit}");
+    }
 
     #[test]
     fn a_single_point_is_correlated_only_with_itself() {

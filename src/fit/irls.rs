@@ -147,9 +147,7 @@ impl Problem<'_> {
             converged,
         })
     }
-}
 
-impl Problem<'_> {
     /// EDFs with the uncertainty of the B basis at small m folded in: a
     /// relative variance u^2 with u the B share of the model times its
     /// shape uncertainty ([`FlickerShape`]).
