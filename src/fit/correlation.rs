@@ -143,25 +143,21 @@ impl CorrelationBasis {
     /// alone ([`super::weighting::mixture_edf`]). Indexed Q, N, B, K, R;
     /// the ramp R takes the correlations of K, whose EDF it uses.
     pub fn term_correlation(&self) -> Vec<[[f64; 5]; 5]> {
-        let index = |k: usize, l: usize| {
-            let (k, l) = (k.min(3).min(l.min(3)), k.min(3).max(l.min(3)));
-            PAIRS
-                .iter()
-                .position(|&p| p == (k, l))
-                .expect("pair of spectral terms")
+        // Term index (Q, N, B, K, R) to spectral index (Q, N, B, K).
+        let spectral = |t: usize| t.min(3);
+        let part = |k: usize, l: usize, i: usize| {
+            let pair = (spectral(k).min(spectral(l)), spectral(k).max(spectral(l)));
+            let index = PAIRS.iter().position(|&p| p == pair);
+            self.parts[index.expect("pair of spectral terms")][(i, i)]
         };
         (0..self.len())
             .map(|i| {
                 let mut r = [[1.0; 5]; 5];
                 for (k, row) in r.iter_mut().enumerate() {
                     for (l, value) in row.iter_mut().enumerate() {
-                        let (pk, pl) = (
-                            self.parts[index(k, k)][(i, i)],
-                            self.parts[index(l, l)][(i, i)],
-                        );
-                        let pkl = self.parts[index(k, l)][(i, i)];
-                        if pk > 0.0 && pl > 0.0 && k.min(3) != l.min(3) {
-                            *value = (pkl / (pk * pl).sqrt()).clamp(0.0, 1.0);
+                        let (pk, pl) = (part(k, k, i), part(l, l, i));
+                        if spectral(k) != spectral(l) && pk > 0.0 && pl > 0.0 {
+                            *value = (part(k, l, i) / (pk * pl).sqrt()).clamp(0.0, 1.0);
                         }
                     }
                 }

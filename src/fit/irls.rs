@@ -18,7 +18,7 @@ pub(crate) struct Problem<'a> {
     pub avar: Vec<f64>,
     pub input_edf: &'a [f64],
     /// Pure-term EDF per point ([`weighting::term_edfs`]).
-    pub term_edfs: Vec<[f64; 5]>,
+    pub term_edfs: &'a [[f64; 5]],
     /// Correlation between the terms' estimation errors per point
     /// ([`super::CorrelationBasis::term_correlation`]).
     pub term_correlation: &'a [[[f64; 5]; 5]],
@@ -98,7 +98,7 @@ impl Problem<'_> {
                 Weighting::ModelEdf => weighting::model_edf(
                     &full,
                     self.tau,
-                    &self.term_edfs,
+                    self.term_edfs,
                     self.term_correlation,
                     self.input_edf,
                 ),

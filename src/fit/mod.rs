@@ -238,12 +238,11 @@ pub fn fit_ieee952_on_grid(
             expected: input.tau_s.len(),
         });
     }
-    let term_edfs = &grid.term_edfs;
     let problem = Problem {
         tau: input.tau_s,
         avar: input.adev.iter().map(|s| s * s).collect(),
         input_edf: input.edf,
-        term_edfs: term_edfs.to_vec(),
+        term_edfs: &grid.term_edfs,
         term_correlation: &grid.term_correlation,
         weighting: params.weighting,
         max_iterations: params.max_iterations,
