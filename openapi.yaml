@@ -2271,6 +2271,25 @@ components:
           description: Terms kept in the fitted model (a kept term may still be unresolved).
         dispersion: {type: number, description: "Inflation of independent-point statistics on this grid (1 + points per octave), used by term selection and the goodness-of-fit test; the standard errors use the full cross-tau correlation instead."}
         discrepancy: {type: number, minimum: 0, description: 'Relative model discrepancy delta (dimensionless; 0 when the curve passes the goodness-of-fit test): added in quadrature to every point''s relative scatter in the weights and the standard errors.'}
+        gauss_markov:
+          description: 'The Gauss-Markov (exponentially correlated) alternative whose model uncertainty std_error and interval_68 include, weighted by its Akaike weight; null when not tried (frames) or when no correlation time gives it a positive amplitude.'
+          anyOf:
+            - type: 'null'
+            - type: object
+              required: [sigma, correlation_time_s, akaike_weight]
+              properties:
+                sigma: {type: number, minimum: 0, description: 'Standard deviation of the process, deg/h.'}
+                correlation_time_s: {type: number, exclusiveMinimum: 0, description: 'Correlation time, s.'}
+                akaike_weight: {type: number, minimum: 0, maximum: 1, description: 'Akaike weight of the alternative against the five-term fit (dimensionless).'}
+        output_filter:
+          description: 'The first-order low-pass output filter the whole-run fit found and shaped the white-noise term with (tried only when the curve fails the goodness-of-fit test); null when not tried (frames) or not supported by the curve.'
+          anyOf:
+            - type: 'null'
+            - type: object
+              required: [time_constant_s, cutoff_hz]
+              properties:
+                time_constant_s: {type: number, exclusiveMinimum: 0, description: 'Time constant, s.'}
+                cutoff_hz: {type: number, exclusiveMinimum: 0, description: 'Cut-off frequency 1 / (2 pi T), Hz.'}
         readoff: {$ref: '#/components/schemas/ReadOff'}
         iterations: {type: integer, minimum: 0}
         converged: {type: boolean}

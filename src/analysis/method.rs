@@ -29,7 +29,14 @@ use serde::Serialize;
 ///   correlation with the finite record's exact factor for white noise
 ///   (`fit::correlation`), which the large-sample formula undercounted by
 ///   up to 0.1 at long taus.
-pub const METHOD_VERSION: u32 = 4;
+/// - 5: whole-run standard errors and intervals also hold the model
+///   uncertainty of a Gauss-Markov (exponentially correlated) alternative,
+///   weighted by its Akaike weight (`fit::gauss_markov`); the alternative
+///   is reported in `fit.gauss_markov`; a whole-run curve that fails the
+///   goodness-of-fit test may be fitted with a first-order low-pass output
+///   filter on the white-noise term (`fit::output_filter`), reported in
+///   `fit.output_filter`.
+pub const METHOD_VERSION: u32 = 5;
 
 /// The method as an analysis report names it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

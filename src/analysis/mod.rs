@@ -248,8 +248,16 @@ fn run_task(
                 n_phase,
                 m: &fit_ms,
             };
+            // A frame is too short to tell a correlated hump from the
+            // flicker floor (fit::gauss_markov); the output filter is
+            // left to the whole run for now (fit::output_filter).
+            let frame_params = FitParams {
+                model_uncertainty: false,
+                output_filter: false,
+                ..params.fit
+            };
             let fit =
-                fit::fit_ieee952_on_grid(&input, &params.fit, &shared.grid).map_err(fit_err)?;
+                fit::fit_ieee952_on_grid(&input, &frame_params, &shared.grid).map_err(fit_err)?;
             Outcome::Frame(FrameReport::new(&f, fit))
         }
         None => {

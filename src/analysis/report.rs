@@ -13,7 +13,7 @@ use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
 /// The unit of every number in a report, printed alongside it.
-pub const UNITS: [(&str, &str); 22] = [
+pub const UNITS: [(&str, &str); 27] = [
     ("sample_rate_hz", "Hz"),
     ("duration_s", "s"),
     ("tau_s", "s"),
@@ -36,6 +36,11 @@ pub const UNITS: [(&str, &str); 22] = [
     ("readoff.b_flat_min", "deg/h"),
     ("readoff.tau_at_min_s", "s"),
     ("discrepancy", "1 (relative)"),
+    ("gauss_markov.sigma", "deg/h"),
+    ("gauss_markov.correlation_time_s", "s"),
+    ("gauss_markov.akaike_weight", "1"),
+    ("output_filter.time_constant_s", "s"),
+    ("output_filter.cutoff_hz", "Hz"),
 ];
 
 /// What each of the N values a report holds is, so that an engineer knows

@@ -32,6 +32,13 @@ pub(crate) struct Problem<'a> {
     pub dispersion: f64,
     /// The B basis at small averaging factors and its uncertainty.
     pub flicker: &'a FlickerShape,
+    /// A column fitted after the terms' (the Gauss-Markov alternative,
+    /// [`super::gauss_markov`]); its share of the model is left out of the
+    /// EDF, which stays the terms' mixture.
+    pub extra: Option<&'a [f64]>,
+    /// Factor on the N column per point: the output filter's shape
+    /// ([`super::output_filter`]); `None` for an unfiltered output.
+    pub n_shape: Option<&'a [f64]>,
 }
 
 /// Converged state of one IRLS fit.
@@ -39,6 +46,8 @@ pub(crate) struct Problem<'a> {
 pub(crate) struct IrlsFit {
     /// Squared internal coefficients of all five terms (0 if not fitted).
     pub x: [f64; 5],
+    /// Coefficient of the extra column (0 without one).
+    pub extra: f64,
     /// Model AVAR per point.
     pub mu: Vec<f64>,
     /// Row scale of the last pass: 1 / sd of the point, 1 / (mu sqrt(v))
@@ -53,15 +62,43 @@ pub(crate) struct IrlsFit {
     pub converged: bool,
 }
 
-impl Problem<'_> {
-    /// Design matrix columns for `terms`.
+impl<'a> Problem<'a> {
+    /// The same problem with `column` fitted after the terms.
+    pub fn with_extra<'b>(&self, column: &'b [f64]) -> Problem<'b>
+    where
+        'a: 'b,
+    {
+        Problem {
+            avar: self.avar.clone(),
+            extra: Some(column),
+            ..*self
+        }
+    }
+
+    /// The same problem with the N column shaped by `shape`.
+    pub fn with_n_shape<'b>(&self, shape: &'b [f64]) -> Problem<'b>
+    where
+        'a: 'b,
+    {
+        Problem {
+            avar: self.avar.clone(),
+            n_shape: Some(shape),
+            ..*self
+        }
+    }
+
+    /// Design matrix columns for `terms`, then the extra column if any.
     pub fn design(&self, terms: &[Term]) -> DMatrix<f64> {
-        DMatrix::from_fn(self.tau.len(), terms.len(), |i, j| {
+        let extra = self.extra.map_or(0, |_| 1);
+        DMatrix::from_fn(self.tau.len(), terms.len() + extra, |i, j| {
+            if j == terms.len() {
+                return self.extra.map_or(0.0, |c| c[i]);
+            }
             let flat = model::basis(terms[j], self.tau[i]);
-            if terms[j] == Term::B {
-                flat * self.flicker.factor(i)
-            } else {
-                flat
+            match terms[j] {
+                Term::B => flat * self.flicker.factor(i),
+                Term::N => flat * self.n_shape.map_or(1.0, |s| s[i]),
+                _ => flat,
             }
         })
     }
@@ -108,7 +145,8 @@ impl Problem<'_> {
             // Once the test has failed the discrepancy stays on, so that
             // the weights cannot flip between passes.
             if self.discrepancy {
-                let residuals = Residuals::new(&self.avar, &mu, &nu, terms.len());
+                let params = terms.len() + usize::from(self.extra.is_some());
+                let residuals = Residuals::new(&self.avar, &mu, &nu, params);
                 misfit = misfit || residuals.misfit(self.dispersion);
                 if misfit {
                     delta2 = residuals.delta_squared();
@@ -139,6 +177,7 @@ impl Problem<'_> {
         }
         Ok(IrlsFit {
             x: expand(terms, &x),
+            extra: x.get(terms.len()).copied().unwrap_or(0.0),
             mu,
             scale,
             edf,

@@ -5,16 +5,23 @@
 //! weights the residual at tau by sqrt(nu) / mu with mu the current model AVAR
 //! and nu the Greenhall EDF of the model's noise mixture there
 //! (see [`weighting`]); the fixed point solves the Gamma-likelihood score
-//! equations subject to non-negativity. Also reports the classic slope
-//! read-off ([`readoff`]).
+//! equations subject to non-negativity. A curve that fails the
+//! goodness-of-fit test gets a model discrepancy in its weights
+//! ([`discrepancy`]) and may have its white-noise term shaped by a
+//! first-order output filter ([`output_filter`]); the standard errors hold
+//! the cross-tau correlation ([`correlation`]) and the model uncertainty of
+//! a Gauss-Markov alternative ([`gauss_markov`]). Also reports the classic
+//! slope read-off ([`readoff`]).
 
 pub mod coefficients;
 pub mod correlation;
 pub mod discrepancy;
 pub mod flicker_shape;
+pub mod gauss_markov;
 mod irls;
 pub mod model;
 pub mod nnls;
+pub mod output_filter;
 pub mod readoff;
 mod resolution;
 mod selection;
@@ -27,7 +34,9 @@ use serde::{Deserialize, Serialize};
 
 pub use coefficients::{Coefficients, DEFAULT_TERM, Term};
 pub use correlation::CorrelationBasis;
+pub use gauss_markov::GaussMarkovAlternative;
 pub use nnls::{NnlsError, NnlsSolution, nnls};
+pub use output_filter::OutputFilter;
 pub use readoff::{ReadOff, read_off};
 pub use weighting::Weighting;
 
@@ -131,6 +140,15 @@ pub struct FitParams {
     /// Add a model discrepancy to every point's variance when the curve
     /// fails the goodness-of-fit test ([`discrepancy`]).
     pub discrepancy: bool,
+    /// Add to every coefficient's variance how far it would move under the
+    /// Gauss-Markov alternative, weighted by how likely the data make that
+    /// alternative ([`gauss_markov`]). The analysis applies it to whole
+    /// runs; a frame is too short to tell a hump from the flicker floor.
+    pub model_uncertainty: bool,
+    /// Try a first-order low-pass filter on the output when the curve fails
+    /// the goodness-of-fit test ([`output_filter`]). The analysis applies
+    /// it to whole runs.
+    pub output_filter: bool,
 }
 
 impl Default for FitParams {
@@ -143,6 +161,8 @@ impl Default for FitParams {
             select_terms: true,
             selection_critical: 3.841,
             discrepancy: true,
+            model_uncertainty: true,
+            output_filter: true,
         }
     }
 }
@@ -176,6 +196,13 @@ pub struct FitReport {
     /// goodness-of-fit test): the relative misfit, beyond the estimates'
     /// scatter, that the weights and standard errors account for.
     pub discrepancy: f64,
+    /// The Gauss-Markov alternative behind the model uncertainty in
+    /// `std_error` ([`gauss_markov`]); `None` when not tried or when no
+    /// correlation time gives it a positive amplitude.
+    pub gauss_markov: Option<GaussMarkovAlternative>,
+    /// The output low-pass filter the fit found and shaped N with
+    /// ([`output_filter`]); `None` when not tried or not supported.
+    pub output_filter: Option<OutputFilter>,
     pub readoff: ReadOff,
     /// Reweighting passes made (1 for [`Weighting::Measured`]).
     pub iterations: usize,
@@ -250,37 +277,73 @@ pub fn fit_ieee952_on_grid(
         discrepancy: params.discrepancy && params.weighting != Weighting::Measured,
         dispersion: selection::dispersion(input.tau_s),
         flicker: &grid.flicker,
+        extra: None,
+        n_shape: None,
     };
     let requested: Vec<Term> = Term::ALL
         .into_iter()
         .filter(|t| params.terms[t.index()])
         .collect();
-    let (selected_terms, fit) = if params.select_terms && params.weighting != Weighting::Measured {
-        selection::select_terms(&problem, &requested, params.selection_critical)?
+    let select = |problem: &Problem| -> Result<(Vec<Term>, IrlsFit), FitError> {
+        if params.select_terms && params.weighting != Weighting::Measured {
+            selection::select_terms(problem, &requested, params.selection_critical)
+        } else {
+            let fit = problem.fit(&requested)?;
+            let kept = requested
+                .iter()
+                .copied()
+                .filter(|t| fit.x[t.index()] > 0.0)
+                .collect();
+            Ok((kept, fit))
+        }
+    };
+    let (mut selected_terms, mut fit) = select(&problem)?;
+    let measured = params.weighting == Weighting::Measured;
+    let tau0 = input.tau_s[0] / input.m[0] as f64;
+    let filter = if params.output_filter && !measured {
+        output_filter::choose(&problem, &selected_terms, &fit, input.m, tau0)?
     } else {
-        let fit = problem.fit(&requested)?;
-        let kept = requested
-            .iter()
-            .copied()
-            .filter(|t| fit.x[t.index()] > 0.0)
-            .collect();
-        (kept, fit)
+        None
+    };
+    let (output_filter, n_shape) = filter.unzip();
+    let filtered;
+    let problem = match &n_shape {
+        Some(shape) => {
+            filtered = problem.with_n_shape(shape);
+            (selected_terms, fit) = select(&filtered)?;
+            &filtered
+        }
+        None => &problem,
     };
     let dispersion = problem.dispersion;
-    let measured = params.weighting == Weighting::Measured;
-    let sd_x = if measured {
+    let span_s = input.n_phase.saturating_sub(1) as f64 * tau0;
+    let rho = grid.correlation.correlation(&fit.x);
+    let sd_stat = if measured {
         [f64::NAN; 5]
     } else {
-        squared_standard_errors(&problem, &fit, &grid.correlation.correlation(&fit.x))
+        squared_standard_errors(problem, &fit, &rho)
     };
-    let span_s = input.n_phase.saturating_sub(1) as f64 * input.tau_s[0] / input.m[0] as f64;
+    let model_uncertainty = if params.model_uncertainty && !measured {
+        gauss_markov::model_uncertainty(problem, &selected_terms, &fit, &sd_stat, &rho, span_s)?
+    } else {
+        None
+    };
+    // Whether a term is resolved is a question of the five-term fit's
+    // statistics (does the curve need it at all); the model uncertainty
+    // only widens the value's interval.
+    let mut sd_x = sd_stat;
+    if let Some(u) = &model_uncertainty {
+        for (sd, extra) in sd_x.iter_mut().zip(u.extra_variance) {
+            *sd = (*sd * *sd + extra).sqrt();
+        }
+    }
     let unresolved = if measured {
         BTreeMap::new()
     } else {
         resolution::Resolved {
             tau: input.tau_s,
             x: &fit.x,
-            sd_x: &sd_x,
+            sd_x: &sd_stat,
             requested: &requested,
             span_s,
         }
@@ -319,6 +382,8 @@ pub fn fit_ieee952_on_grid(
         selected_terms,
         dispersion,
         discrepancy: fit.delta2.sqrt(),
+        gauss_markov: model_uncertainty.map(|u| u.alternative),
+        output_filter,
         readoff: read_off(input.tau_s, input.adev),
         iterations: fit.iterations,
         converged: fit.converged,

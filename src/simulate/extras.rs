@@ -143,15 +143,7 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 
 /// The Allan variance of Gauss-Markov noise, (deg/h)^2 (module docs).
 pub fn gauss_markov_avar(g: &GaussMarkov, tau_s: f64) -> f64 {
-    let (s2, tc) = (g.sigma_dph * g.sigma_dph, g.tau_c_s);
-    let x = tau_s / tc;
-    let bracket = if x < 1e-3 {
-        // The closed form cancels badly for tau << Tc: its series.
-        x * x / 3.0 - x * x * x / 12.0
-    } else {
-        1.0 - (3.0 - 4.0 * (-x).exp() + (-2.0 * x).exp()) / (2.0 * x)
-    };
-    2.0 * s2 * tc / tau_s * bracket
+    g.sigma_dph * g.sigma_dph * crate::fit::gauss_markov::unit_avar(g.tau_c_s, tau_s)
 }
 
 /// The Allan variance of a sinusoid, (deg/h)^2 (module docs).
