@@ -38,10 +38,10 @@ use super::irls::{IrlsFit, Problem, neg2_log_likelihood};
 const STEPS_PER_OCTAVE: i32 = 4;
 /// The shortest time constant tried: one sample. A shorter one bends only
 /// the first one or two averaging factors, where a filter cannot be told
-/// from other short-tau departures; on the real ADIS16405 (whose filter is
-/// a decimating FIR, not first-order) half-sample time constants fitted
-/// the first points, moved N between runs by more than its standard error
-/// and let the curve stray 67 % from the measured one at 1000 s.
+/// from other short-tau departures. On the real ADIS16405, whose curve
+/// departs only there, half-sample time constants fitted the first points,
+/// moved N between replicate runs by 3-5 times its standard error and let
+/// the curve stray 67 % from the measured one at 1000 s.
 const LOWEST_STEP: i32 = 0;
 /// Golden-section steps that refine the best time constant between its
 /// grid neighbours.
