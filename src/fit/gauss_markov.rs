@@ -152,7 +152,7 @@ pub(crate) fn model_uncertainty(
     }
     // Both models are scored with the five-term fit's EDFs, so that the
     // comparison is of the models and not of their weights.
-    let base_score = neg2_log_likelihood(&problem.avar, &base.mu, &base.edf);
+    let base_score = neg2_log_likelihood(problem.avar, &base.mu, &base.edf);
     let mut best: Option<(f64, Candidate)> = None;
     for k in 0..GRID_POINTS {
         let tc = lo * (hi / lo).powf(k as f64 / (GRID_POINTS - 1) as f64);
@@ -166,7 +166,7 @@ pub(crate) fn model_uncertainty(
         if !identifiable(terms, base, base_sd, &fit, &sd) {
             continue;
         }
-        let gain = base_score - neg2_log_likelihood(&problem.avar, &fit.mu, &base.edf);
+        let gain = base_score - neg2_log_likelihood(problem.avar, &fit.mu, &base.edf);
         if best.as_ref().is_none_or(|(g, _)| gain > *g) {
             best = Some((gain, Candidate { tc, sd, fit }));
         }

@@ -15,7 +15,7 @@ use super::weighting::{self, Weighting};
 /// A measured AVAR curve with everything the weights need.
 pub(crate) struct Problem<'a> {
     pub tau: &'a [f64],
-    pub avar: Vec<f64>,
+    pub avar: &'a [f64],
     pub input_edf: &'a [f64],
     /// Pure-term EDF per point ([`weighting::term_edfs`]).
     pub term_edfs: &'a [[f64; 5]],
@@ -69,7 +69,6 @@ impl<'a> Problem<'a> {
         'a: 'b,
     {
         Problem {
-            avar: self.avar.clone(),
             extra: Some(column),
             ..*self
         }
@@ -81,7 +80,6 @@ impl<'a> Problem<'a> {
         'a: 'b,
     {
         Problem {
-            avar: self.avar.clone(),
             n_shape: Some(shape),
             ..*self
         }
@@ -121,7 +119,7 @@ impl<'a> Problem<'a> {
                 self.input_edf.to_vec(),
             ),
         };
-        let mut x = solve_weighted(&design, &self.avar, &first_scale, self.max_iterations)?;
+        let mut x = solve_weighted(&design, self.avar, &first_scale, self.max_iterations)?;
         let mut mu = predict(&design, &x);
         let mut scale = first_scale;
         let mut edf = first_edf;
@@ -146,7 +144,7 @@ impl<'a> Problem<'a> {
             // the weights cannot flip between passes.
             if self.discrepancy {
                 let params = terms.len() + usize::from(self.extra.is_some());
-                let residuals = Residuals::new(&self.avar, &mu, &nu, params);
+                let residuals = Residuals::new(self.avar, &mu, &nu, params);
                 misfit = misfit || residuals.misfit(self.dispersion);
                 if misfit {
                     delta2 = residuals.delta_squared();
@@ -158,13 +156,13 @@ impl<'a> Problem<'a> {
                 .collect();
             scale = mu
                 .iter()
-                .zip(&self.avar)
+                .zip(self.avar)
                 .zip(&nu)
                 .map(|((&m, &a), &e)| {
                     1.0 / (m.max(a * 1e-12) * relative_variance(e, delta2).sqrt())
                 })
                 .collect();
-            x = solve_weighted(&design, &self.avar, &scale, self.max_iterations)?;
+            x = solve_weighted(&design, self.avar, &scale, self.max_iterations)?;
             let next = predict(&design, &x);
             let change = next
                 .iter()

@@ -265,9 +265,10 @@ pub fn fit_ieee952_on_grid(
             expected: input.tau_s.len(),
         });
     }
+    let avar: Vec<f64> = input.adev.iter().map(|s| s * s).collect();
     let problem = Problem {
         tau: input.tau_s,
-        avar: input.adev.iter().map(|s| s * s).collect(),
+        avar: &avar,
         input_edf: input.edf,
         term_edfs: &grid.term_edfs,
         term_correlation: &grid.term_correlation,

@@ -126,10 +126,10 @@ pub(crate) fn choose(
     }
     // Every candidate is scored with the unfiltered fit's EDFs, so that
     // the comparison is of the models and not of their weights.
-    let base_score = neg2_log_likelihood(&problem.avar, &base.mu, &base.edf);
+    let base_score = neg2_log_likelihood(problem.avar, &base.mu, &base.edf);
     let gain = |tc: f64| -> Result<f64, FitError> {
         let fit = problem.with_n_shape(&shape(m, tau0, tc)).fit(terms)?;
-        Ok(base_score - neg2_log_likelihood(&problem.avar, &fit.mu, &base.edf))
+        Ok(base_score - neg2_log_likelihood(problem.avar, &fit.mu, &base.edf))
     };
     let grid: Vec<f64> = time_constants(tau0).collect();
     let gains = grid

@@ -50,12 +50,12 @@ pub(crate) fn select_terms(
             return Ok((kept, fit));
         }
         // Both fits are scored with the EDF of the larger model.
-        let base = neg2_log_likelihood(&problem.avar, &fit.mu, &fit.edf);
+        let base = neg2_log_likelihood(problem.avar, &fit.mu, &fit.edf);
         let mut weakest: Option<(f64, Term, IrlsFit)> = None;
         for &t in kept.iter().filter(|t| OPTIONAL.contains(t)) {
             let reduced: Vec<Term> = kept.iter().copied().filter(|&u| u != t).collect();
             let candidate = problem.fit(&reduced)?;
-            let stat = (neg2_log_likelihood(&problem.avar, &candidate.mu, &fit.edf) - base) / phi;
+            let stat = (neg2_log_likelihood(problem.avar, &candidate.mu, &fit.edf) - base) / phi;
             if weakest.as_ref().is_none_or(|(s, _, _)| stat < *s) {
                 weakest = Some((stat, t, candidate));
             }
