@@ -577,18 +577,22 @@ paths:
       operationId: forecastCoefficient
       summary: Grey forecast of one coefficient's history
       description: |
-        Fits the classic or the improved GM(1,1) to the history (all but the
-        last `holdout` points), forecasts `horizon` frame steps after it, and
-        reports in-sample and, with a holdout, out-of-sample accuracy.
-        `forecast_t` extrapolates the median frame spacing (`step_s`).
+        Fits the model to the whole history and forecasts `horizon` frame
+        steps past its last point, with 80 % and 95 % prediction intervals
+        and, given `threshold`, the probability of exceeding it. With a
+        holdout, the model fitted to all but the last `holdout` points
+        forecasts them (`validation`), next to the naive baselines (mean,
+        last value, line) and a skill score. `forecast_t` extrapolates the
+        median frame spacing (`step_s`).
       parameters:
         - $ref: '#/components/parameters/Serial'
         - $ref: '#/components/parameters/Axis'
         - $ref: '#/components/parameters/Coef'
         - $ref: '#/components/parameters/Model'
+        - $ref: '#/components/parameters/Threshold'
         - name: horizon
           in: query
-          description: Forecast steps (frames) after the training part.
+          description: Forecast steps (frames) after the last point.
           schema:
             type: integer
             minimum: 0
@@ -1083,7 +1087,7 @@ paths:
           description: Limit of the coefficient, in its unit (see `unit` in the answer).
           schema:
             type: number
-        - $ref: '#/components/parameters/Model'
+        - $ref: '#/components/parameters/CachedModel'
       responses:
         '401':
           $ref: '#/components/responses/Unauthorized'
@@ -1217,9 +1221,10 @@ paths:
         - $ref: '#/components/parameters/Axis'
         - $ref: '#/components/parameters/Coef'
         - $ref: '#/components/parameters/Model'
+        - $ref: '#/components/parameters/Threshold'
         - name: horizon
           in: query
-          description: Forecast steps (frames) after the training part.
+          description: Forecast steps (frames) after the last point.
           schema: {type: integer, minimum: 0, maximum: 1000, default: 30}
         - name: holdout
           in: query
@@ -1325,9 +1330,21 @@ components:
     Model:
       name: model
       in: query
-      description: Grey model.
+      description: Forecasting model.
       schema:
         $ref: '#/components/schemas/Model'
+    CachedModel:
+      name: model
+      in: query
+      description: Grey model of the cached forecasts.
+      schema:
+        $ref: '#/components/schemas/CachedModel'
+    Threshold:
+      name: threshold
+      in: query
+      description: Report the probability that the coefficient exceeds this value (coefficient unit) within the horizon, and its first crossing.
+      schema:
+        type: number
 
   headers:
     RetryAfter:
@@ -1556,8 +1573,31 @@ components:
       description: 'The unit of a coefficient: Q arcsec, N deg/sqrt(h), B deg/h, K deg/h/sqrt(h), R deg/h^2.'
     Model:
       type: string
+      description: 'classic: GM(1,1) (paper eqs. 1-9); improved: paper section 3.2; linear: least-squares line; mean: training mean; last: last value held; auto: the one of these with the smallest rolling-origin error (the simplest within one standard error).'
+      enum: [classic, improved, linear, mean, last, auto]
+      default: classic
+    ChosenModel:
+      type: string
+      enum: [classic, improved, linear, mean, last]
+    CachedModel:
+      type: string
       enum: [classic, improved]
       default: classic
+    Band:
+      type: object
+      required: [lo, hi]
+      properties:
+        lo: {type: array, items: {type: number}, description: Lower bounds, coefficient unit.}
+        hi: {type: array, items: {type: number}, description: Upper bounds, coefficient unit.}
+      additionalProperties: false
+    PredictionIntervals:
+      type: object
+      description: 80 % and 95 % prediction intervals of the true coefficient (a residual block bootstrap for parameter uncertainty plus the model's structural misfit beyond the points' standard errors), one entry per forecast step.
+      required: ['80', '95']
+      properties:
+        '80': {$ref: '#/components/schemas/Band'}
+        '95': {$ref: '#/components/schemas/Band'}
+      additionalProperties: false
     JobStatus:
       type: string
       enum: [queued, running, succeeded, failed, canceled]
@@ -2059,7 +2099,7 @@ components:
         passes: {type: boolean}
     FitAccuracyFields:
       type: object
-      required: [c_ratio, c_ratio_excl_first, p_small_error, grade, grade_p, mape]
+      required: [c_ratio, c_ratio_excl_first, p_small_error, grade, grade_label, grade_p, mape]
       properties:
         c_ratio:
           $ref: '#/components/schemas/NullableNumber'
@@ -2069,20 +2109,53 @@ components:
           description: C over k = 2..n.
         p_small_error: {type: number, minimum: 0, maximum: 1, description: 'Small-error probability P.'}
         grade: {$ref: '#/components/schemas/Grade'}
+        grade_label: {$ref: '#/components/schemas/GradeLabel'}
         grade_p: {$ref: '#/components/schemas/Grade'}
         mape:
           type: [number, 'null']
           description: Mean absolute percentage error, %; null if an actual value is 0.
+    GradeLabel:
+      type: string
+      enum: [good, qualified, barely qualified, unqualified]
+      description: The paper's Table 2 wording of the grade (1 good ... 4 unqualified).
     Validation:
       type: object
-      description: Out-of-sample accuracy over the held-out points.
-      required: [against, c_ratio, p_small_error, grade, grade_p, mape, s1, s2, actual, predicted]
+      description: Out-of-sample accuracy over the held-out points, predicted by the model fitted to the training part alone.
+      required: [against, c_ratio, p_small_error, grade, grade_label, grade_p, mape, s1, s2, actual, predicted, intervals, mae, baselines, skill, signal]
       properties:
         against: {type: string, enum: [raw, smoothed]}
         c_ratio: {$ref: '#/components/schemas/NullableNumber'}
         p_small_error: {type: number, minimum: 0, maximum: 1}
         grade: {$ref: '#/components/schemas/Grade'}
+        grade_label: {$ref: '#/components/schemas/GradeLabel'}
         grade_p: {$ref: '#/components/schemas/Grade'}
+        intervals:
+          anyOf:
+            - $ref: '#/components/schemas/PredictionIntervals'
+            - type: 'null'
+        mae: {type: number, minimum: 0, description: 'Mean absolute error of predicted, coefficient unit.'}
+        baselines:
+          description: 'Naive forecasts of the holdout from the training part, each with its mean absolute error (coefficient unit); null against the smoothed series.'
+          anyOf:
+            - type: 'null'
+            - type: object
+              required: [mean, last, linear]
+              properties:
+                mean: {$ref: '#/components/schemas/BaselineError'}
+                last: {$ref: '#/components/schemas/BaselineError'}
+                linear: {$ref: '#/components/schemas/BaselineError'}
+        skill: {type: [number, 'null'], description: '1 - mae / (smallest baseline mae), dimensionless; > 0 when the model beats every baseline.'}
+        signal:
+          description: 'C, P and grade against the signal under the held-out values (their standard errors removed, errors in variables); null without standard errors (histories do not store them yet).'
+          anyOf:
+            - type: 'null'
+            - type: object
+              required: [c_ratio, p_small_error, grade, grade_label]
+              properties:
+                c_ratio: {type: [number, 'null']}
+                p_small_error: {type: [number, 'null'], minimum: 0, maximum: 1}
+                grade: {$ref: '#/components/schemas/Grade'}
+                grade_label: {$ref: '#/components/schemas/GradeLabel'}
         mape: {type: [number, 'null'], description: '%'}
         s1: {type: number, description: 'Std of the targets, coefficient unit.'}
         s2: {type: number, description: 'Std of the errors, coefficient unit.'}
@@ -2092,6 +2165,11 @@ components:
         predicted:
           type: array
           items: {$ref: '#/components/schemas/NullableNumber'}
+    BaselineError:
+      type: object
+      required: [mae]
+      properties:
+        mae: {type: number, minimum: 0, description: 'Mean absolute error, coefficient unit.'}
     ImprovedDiagnostics:
       type: object
       description: Diagnostics of the improved model (wavelet anomaly repair, smoothing, level-ratio shift, residual correction).
@@ -2146,22 +2224,69 @@ components:
       allOf:
         - $ref: '#/components/schemas/FitAccuracyFields'
         - type: object
-          required: [model, n_train, holdout, horizon, a, b, fitted, forecast, level_ratio, positivity_shift, validation, validation_smoothed, improved, serial, axis, coefficient, unit, series, forecast_t, step_s]
+          required: [model, chosen_model, auto, n, n_train, holdout, horizon, a, b, fitted, forecast, intervals, interval_basis, threshold, level_ratio, positivity_shift, validation, validation_smoothed, improved, serial, axis, coefficient, unit, series, forecast_t, step_s]
           properties:
             model: {$ref: '#/components/schemas/Model'}
-            n_train: {type: integer, minimum: 4, description: Training points.}
+            chosen_model: {$ref: '#/components/schemas/ChosenModel'}
+            auto:
+              description: 'model=auto only: every candidate''s rolling-origin mean absolute error (coefficient unit) on the training part.'
+              anyOf:
+                - type: 'null'
+                - type: object
+                  required: [chosen, scores, origins]
+                  properties:
+                    chosen: {$ref: '#/components/schemas/ChosenModel'}
+                    scores:
+                      type: array
+                      items:
+                        type: object
+                        required: [model, mae]
+                        properties:
+                          model: {$ref: '#/components/schemas/ChosenModel'}
+                          mae: {type: [number, 'null']}
+                    origins: {type: array, items: {type: integer, minimum: 0}}
+            n: {type: integer, minimum: 4, description: History points (training part and holdout).}
+            n_train: {type: integer, minimum: 4, description: Training points of the validation (n - holdout).}
             holdout: {type: integer, minimum: 0}
             horizon: {type: integer, minimum: 0, maximum: 1000}
-            a: {type: number, description: 'Development coefficient of the GM(1,1), 1/step.'}
-            b: {type: number, description: 'Grey input of the GM(1,1), coefficient unit.'}
+            a: {type: [number, 'null'], description: 'Development coefficient of the GM(1,1) fitted to the whole history, 1/step; null for the line, the mean and the last value.'}
+            b: {type: [number, 'null'], description: 'Grey input of the GM(1,1), coefficient unit.'}
             fitted:
               type: array
-              description: In-sample values, one per training point.
+              description: In-sample values of the model fitted to the whole history, one per point.
               items: {$ref: '#/components/schemas/NullableNumber'}
             forecast:
               type: array
-              description: '`horizon` values after the training part.'
+              description: '`horizon` values after the last point, from the model fitted to the whole history.'
               items: {$ref: '#/components/schemas/NullableNumber'}
+            intervals: {$ref: '#/components/schemas/PredictionIntervals'}
+            interval_basis:
+              type: object
+              required: [structural_sd, point_se_rms, replicates, block]
+              properties:
+                structural_sd: {type: number, minimum: 0, description: 'Standard deviation of the model''s structural misfit, coefficient unit.'}
+                point_se_rms: {type: [number, 'null'], description: 'RMS standard error of the points, coefficient unit; null when none were given (the intervals are then those of a future measured value).'}
+                replicates: {type: integer, minimum: 0, description: Bootstrap replicates that refitted.}
+                block: {type: integer, minimum: 1, description: Length of the resampled residual blocks, points.}
+            threshold:
+              description: Given `threshold`, the probability of exceeding it within the horizon and the first crossing (median over the bootstrap paths and its 10-90 % quantiles; indices count history points, the first forecast step being index n; null where that quantile has not crossed).
+              anyOf:
+                - type: 'null'
+                - type: object
+                  required: [value, p_exceed, first_crossing]
+                  properties:
+                    value: {type: number, description: Coefficient unit.}
+                    p_exceed: {type: number, minimum: 0, maximum: 1}
+                    first_crossing:
+                      type: object
+                      required: [index, t, lo, hi, t_lo, t_hi]
+                      properties:
+                        index: {type: [integer, 'null'], minimum: 0}
+                        t: {anyOf: [{$ref: '#/components/schemas/Time'}, {type: 'null'}]}
+                        lo: {type: [integer, 'null'], minimum: 0}
+                        hi: {type: [integer, 'null'], minimum: 0}
+                        t_lo: {anyOf: [{$ref: '#/components/schemas/Time'}, {type: 'null'}]}
+                        t_hi: {anyOf: [{$ref: '#/components/schemas/Time'}, {type: 'null'}]}
             level_ratio: {$ref: '#/components/schemas/LevelRatioTest'}
             positivity_shift: {type: number, description: 'Classic model: constant added so that all values are positive, coefficient unit.'}
             validation:

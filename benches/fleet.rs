@@ -31,7 +31,7 @@ async fn main() {
         horizon: 120,
         ..Default::default()
     };
-    let report = gyrocast::grey::forecast(&history, &request).expect("forecast");
+    let report = gyrocast::grey::forecast(&history, None, &request).expect("forecast");
     let path = report.forecast.clone();
     for g in 0..GYROS {
         let serial = format!("SN-{g:05}");

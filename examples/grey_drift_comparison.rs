@@ -43,6 +43,7 @@ fn main() {
         let run = |model| {
             forecast(
                 &x,
+                None,
                 &ForecastRequest {
                     model,
                     horizon: 0,

@@ -336,8 +336,13 @@ fn forecast_prints_the_contract_fields() {
             "10",
         ]);
         assert_eq!(r["model"], model);
-        assert_eq!(r["fitted"].as_array().unwrap().len(), 30);
+        assert_eq!(r["chosen_model"], model);
+        // Fitted to the whole series, forecast past its end.
+        assert_eq!(r["fitted"].as_array().unwrap().len(), 40);
         assert_eq!(r["forecast"].as_array().unwrap().len(), 10);
+        for level in ["80", "95"] {
+            assert_eq!(r["intervals"][level]["lo"].as_array().unwrap().len(), 10);
+        }
         let v = &r["validation"];
         assert_eq!(v["against"], "raw");
         let c = v["c_ratio"].as_f64().unwrap();

@@ -66,6 +66,7 @@ fn constant_series_is_exact_as_a_goes_to_zero() {
         }
         let r = forecast(
             &x,
+            None,
             &ForecastRequest {
                 horizon: 2,
                 ..Default::default()
@@ -142,12 +143,13 @@ fn level_ratio_shift_is_minimal() {
 #[test]
 fn classic_shifts_only_for_positivity() {
     let x = [1.0, 3.0, 2.0, 6.0, 5.0]; // fails the level-ratio test, positive
-    let r = forecast(&x, &ForecastRequest::default()).unwrap();
+    let r = forecast(&x, None, &ForecastRequest::default()).unwrap();
     assert!(!r.level_ratio.passes);
     assert_eq!(r.positivity_shift, 0.0);
     let y = [-1.0, 0.5, 0.2, 1.5, 1.0];
     let r = forecast(
         &y,
+        None,
         &ForecastRequest {
             horizon: 2,
             ..Default::default()
@@ -157,7 +159,7 @@ fn classic_shifts_only_for_positivity() {
     assert!(r.positivity_shift > 1.0);
     let shifted: Vec<f64> = y.iter().map(|v| v + r.positivity_shift).collect();
     let gm = Gm11::fit(&shifted).unwrap();
-    assert!(rel(r.a, gm.a) < 1e-15);
+    assert!(rel(r.a.unwrap(), gm.a) < 1e-15);
     assert!(((r.forecast[1] + r.positivity_shift) - gm.forecast(2).unwrap()[1]).abs() < 1e-12);
     assert_eq!(r.fitted[0], y[0]);
 }
@@ -286,10 +288,10 @@ fn improved_validation_is_causal_and_graded() {
         model: Model::Improved,
         horizon: 3,
         holdout: 8,
-        improved: ImprovedParams::default(),
+        ..Default::default()
     };
-    let r = forecast(&x, &req).unwrap();
-    assert_eq!(r.fitted.len(), 32);
+    let r = forecast(&x, None, &req).unwrap();
+    assert_eq!(r.fitted.len(), 40);
     assert_eq!(r.forecast.len(), 3);
     let v = r.validation.as_ref().unwrap();
     assert_eq!(v.grade, grade_from_c(v.c_ratio));
@@ -298,17 +300,27 @@ fn improved_validation_is_causal_and_graded() {
     let vs = r.validation_smoothed.as_ref().unwrap();
     assert_eq!(vs.predicted, v.predicted);
     assert_eq!(serde_json::to_value(vs).unwrap()["against"], "smoothed");
-    // The first one-step prediction uses exactly the training data.
-    assert!(rel(v.predicted[0], r.forecast[0]) < 1e-12);
-    // Changing a later value cannot change earlier predictions.
+    // The holdout predictions are the training part's forecast.
+    let train = forecast(
+        &x[..32],
+        None,
+        &ForecastRequest {
+            horizon: 8,
+            holdout: 0,
+            ..req.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(v.predicted, train.forecast);
+    // They are made without the holdout: changing a held-out value
+    // changes none of them.
     let mut y = x.clone();
     y[36] *= 1.5;
-    let r2 = forecast(&y, &req).unwrap();
-    let v2 = r2.validation.unwrap();
-    assert_eq!(v.predicted[..5], v2.predicted[..5]);
-    assert_ne!(v.predicted[5], v2.predicted[5]);
+    let r2 = forecast(&y, None, &req).unwrap();
+    assert_eq!(v.predicted, r2.validation.unwrap().predicted);
+    assert_ne!(r.forecast, r2.forecast);
     let d = r.improved.as_ref().unwrap();
-    assert_eq!(d.window, 32);
+    assert_eq!(d.window, 40);
     assert_eq!(d.shift_constant, d.processed.level_ratio.shift);
     assert!(d.processed.level_ratio.after.passes);
 }
@@ -325,16 +337,17 @@ fn improved_rolling_fit_uses_fixed_windows() {
             window: Some(w),
             ..Default::default()
         },
+        ..Default::default()
     };
-    let r = forecast(&x, &req).unwrap();
-    assert_eq!(r.fitted.len(), 26);
+    let r = forecast(&x, None, &req).unwrap();
+    assert_eq!(r.fitted.len(), 30);
     assert_eq!(r.improved.as_ref().unwrap().window, w);
     // Point j >= w depends on x[j-w..j] only: changing x[0] moves the
     // first-window values but none from w + 1 on (1 %: too small to be
     // taken for an outlier and repaired away).
     let mut y = x.clone();
     y[0] *= 1.01;
-    let s = forecast(&y, &req).unwrap();
+    let s = forecast(&y, None, &req).unwrap();
     assert_ne!(r.fitted[1], s.fitted[1]);
     assert_eq!(r.fitted[w + 1..], s.fitted[w + 1..]);
     assert_eq!(r.forecast, s.forecast);
@@ -347,7 +360,7 @@ fn improved_rolling_fit_uses_fixed_windows() {
 #[test]
 fn errors_name_the_parameter() {
     let x = drift_series(10);
-    let e = |req: ForecastRequest, s: &[f64]| forecast(s, &req).unwrap_err().to_string();
+    let e = |req: ForecastRequest, s: &[f64]| forecast(s, None, &req).unwrap_err().to_string();
     assert!(
         e(
             ForecastRequest {
@@ -420,11 +433,12 @@ proptest! {
         lambda in 1e-3f64..1e3,
     ) {
         let req = ForecastRequest { horizon: 3, holdout: 2, ..Default::default() };
-        let Ok(r) = forecast(&x, &req) else { return Ok(()) };
+        let Ok(r) = forecast(&x, None, &req) else { return Ok(()) };
         let y: Vec<f64> = x.iter().map(|v| v * lambda).collect();
-        let s = forecast(&y, &req).unwrap();
-        prop_assert!((r.a - s.a).abs() <= 1e-9 * r.a.abs().max(1e-6));
-        prop_assert!(rel(s.b, r.b * lambda) < 1e-9);
+        let s = forecast(&y, None, &req).unwrap();
+        let (ra, sa) = (r.a.unwrap(), s.a.unwrap());
+        prop_assert!((ra - sa).abs() <= 1e-9 * ra.abs().max(1e-6));
+        prop_assert!(rel(s.b.unwrap(), r.b.unwrap() * lambda) < 1e-9);
         for (p, q) in r.fitted.iter().chain(&r.forecast).zip(s.fitted.iter().chain(&s.forecast)) {
             prop_assert!(rel(*q, p * lambda) < 1e-9);
         }
@@ -442,7 +456,7 @@ proptest! {
             holdout: 2,
             ..Default::default()
         };
-        if let Ok(r) = forecast(&x, &req) {
+        if let Ok(r) = forecast(&x, None, &req) {
             prop_assert_eq!(r.accuracy.grade, grade_from_c(r.accuracy.c_ratio));
             prop_assert_eq!(r.accuracy.grade_p, grade_from_p(r.accuracy.p_small_error));
             let v = r.validation.unwrap();
@@ -472,12 +486,13 @@ proptest! {
                 breakpoints: if truncate { BreakpointPolicy::Truncate } else { BreakpointPolicy::Align },
                 ..Default::default()
             },
+            ..Default::default()
         };
-        if let Ok(r) = forecast(&x, &req) {
-            prop_assert_eq!(r.fitted.len(), x.len() - holdout);
+        if let Ok(r) = forecast(&x, None, &req) {
+            prop_assert_eq!(r.fitted.len(), x.len());
             prop_assert_eq!(r.forecast.len(), horizon);
             prop_assert!(r.fitted.iter().chain(&r.forecast).all(|v| v.is_finite()));
-            prop_assert!(r.a.abs() < 2.0);
+            prop_assert!(r.a.is_some_and(|a| a.abs() < 2.0));
             prop_assert!(serde_json::to_string(&r).is_ok());
         }
     }

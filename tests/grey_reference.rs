@@ -54,16 +54,18 @@ fn classic_matches_numpy_reference() {
     let fx: Fixtures = serde_json::from_str(text).unwrap();
     assert!(fx.cases.len() >= 30);
     for c in &fx.cases {
+        // The fixture fits the training part; the report fits the whole
+        // series it is given and validates with a fit to the training part.
+        let train = &c.series[..c.series.len() - c.holdout];
         let req = ForecastRequest {
             model: Model::Classic,
             horizon: c.horizon,
-            holdout: c.holdout,
             ..Default::default()
         };
-        let r = forecast(&c.series, &req).unwrap();
+        let r = forecast(train, None, &req).unwrap();
         let n = &c.name;
-        close(r.a, c.a, "a", n);
-        close(r.b, c.b, "b", n);
+        close(r.a.unwrap(), c.a, "a", n);
+        close(r.b.unwrap(), c.b, "b", n);
         close_all(&r.fitted, &c.fitted, "fitted", n);
         close_all(&r.forecast, &c.forecast, "forecast", n);
         close(r.accuracy.c_ratio, c.c_ratio, "C", n);
@@ -75,7 +77,16 @@ fn classic_matches_numpy_reference() {
         );
         close(r.accuracy.p_small_error, c.p_small_error, "P", n);
         close(r.accuracy.mape.unwrap(), c.mape, "MAPE", n);
-        match (&r.validation, &c.validation) {
+        let held = forecast(
+            &c.series,
+            None,
+            &ForecastRequest {
+                holdout: c.holdout,
+                ..req.clone()
+            },
+        )
+        .unwrap();
+        match (&held.validation, &c.validation) {
             (None, None) => {}
             (Some(v), Some(w)) => {
                 close(v.c_ratio, w.c_ratio, "validation C", n);

@@ -65,9 +65,9 @@ fn report_matches_textbook_vectors() {
             horizon: 1,
             ..Default::default()
         };
-        let r = forecast(v.series, &req).unwrap();
-        close(r.a, v.a, "a");
-        close(r.b, v.b, "b");
+        let r = forecast(v.series, None, &req).unwrap();
+        close(r.a.unwrap(), v.a, "a");
+        close(r.b.unwrap(), v.b, "b");
         assert_eq!(r.fitted.len(), v.series.len());
         assert_eq!(r.fitted[0], v.series[0]);
         for (g, w) in r.fitted.iter().zip(v.fitted) {
@@ -94,7 +94,7 @@ fn report_json_has_the_documented_keys() {
         holdout: 2,
         ..Default::default()
     };
-    let r = forecast(VECTORS[1].series, &req).unwrap();
+    let r = forecast(VECTORS[1].series, None, &req).unwrap();
     let j = serde_json::to_value(&r).unwrap();
     for key in [
         "model",
@@ -117,6 +117,7 @@ fn report_json_has_the_documented_keys() {
         assert!(val.get(key).is_some(), "missing validation key {key}");
     }
     assert_eq!(val["against"], "raw");
-    assert_eq!(j["fitted"].as_array().unwrap().len(), 5);
+    assert_eq!(val["predicted"].as_array().unwrap().len(), 2);
+    assert_eq!(j["fitted"].as_array().unwrap().len(), 7);
     assert_eq!(j["forecast"].as_array().unwrap().len(), 2);
 }

@@ -587,8 +587,12 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
             )
             .await;
             let n = series.len() - holdout;
-            let (a, b, predicted) = gm11(&series[..n], holdout);
+            // a and b are of the whole history (it makes the forecast); the
+            // holdout is predicted by a fit to the training part.
+            let (a, b, _) = gm11(&series, 1);
+            let (_, _, predicted) = gm11(&series[..n], holdout);
             assert_eq!(fc["n_train"], n);
+            assert_eq!(fc["n"], series.len());
             assert_eq!(fc["positivity_shift"], 0.0);
             assert!(
                 close(fc["a"].as_f64().unwrap(), a, 1e-9),

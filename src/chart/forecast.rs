@@ -71,8 +71,9 @@ impl AccuracyNote {
     }
 }
 
-/// Input of the forecast chart. Indices are into `history`: the model was
-/// trained on `history[..n_train]`, the rest is the holdout.
+/// Input of the forecast chart. Indices are into `history`: the forecast
+/// continues past its end; the holdout `history[n_train..]` was predicted
+/// by a model trained on `history[..n_train]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct ForecastChart {
@@ -94,15 +95,20 @@ pub struct ForecastChart {
     pub history: Vec<f64>,
     /// Length of the training part (clamped to the history).
     pub n_train: usize,
-    /// In-sample values at `history[..n_train]` (shorter is fine).
+    /// In-sample values of the model fitted to the whole history, at
+    /// `history[..]` (shorter is fine).
     pub fitted: Vec<f64>,
     /// Smoothed series (improved model), at history indices
     /// `smoothed_from..`; empty for none.
     pub smoothed: Vec<f64>,
     pub smoothed_from: usize,
-    /// Values 1, 2, ... steps after the training part (they run over the
-    /// holdout first, then past the history).
+    /// Values 1, 2, ... steps after the last history value.
     pub forecast: Vec<f64>,
+    /// The 80 % prediction interval of each forecast step; empty for none.
+    pub interval_lo: Vec<f64>,
+    pub interval_hi: Vec<f64>,
+    /// A threshold drawn as a horizontal line, in the coefficient's unit.
+    pub threshold: Option<f64>,
     /// The model's predictions of the holdout values, at
     /// `history[n_train..]`; empty for none.
     pub holdout_predicted: Vec<f64>,
@@ -126,6 +132,9 @@ impl Default for ForecastChart {
             smoothed: Vec::new(),
             smoothed_from: 0,
             forecast: Vec::new(),
+            interval_lo: Vec::new(),
+            interval_hi: Vec::new(),
+            threshold: None,
             holdout_predicted: Vec::new(),
             accuracy: Vec::new(),
         }
@@ -134,6 +143,7 @@ impl Default for ForecastChart {
 
 /// Which optional parts a rendered chart has, for its legend.
 struct Shown {
+    band: bool,
     smoothed: bool,
     fitted: bool,
     predicted: bool,
@@ -162,8 +172,10 @@ struct Laid {
     fitted: Vec<(f64, f64)>,
     smoothed: Vec<(f64, f64)>,
     forecast: Vec<(f64, f64)>,
+    /// The 80 % band's outline: upper bounds forward, lower bounds back.
+    band: Vec<(f64, f64)>,
     predicted: Vec<(f64, f64)>,
-    /// The last training point's x, where the forecast starts.
+    /// The last history point's x, where the forecast starts.
     origin: f64,
     /// The shaded holdout band, x from and to.
     holdout: Option<(f64, f64)>,
@@ -188,12 +200,11 @@ impl ForecastChart {
             accuracy.push(AccuracyNote::of_validation("holdout vs smoothed", v));
         }
         let (smoothed, smoothed_from) = match &report.improved {
-            // The diagnostics are of the last training window,
-            // series[n_train - window ..n_train], modelled from
-            // `modelled_from` on.
+            // The diagnostics are of the last window of the whole series,
+            // series[n - window ..n], modelled from `modelled_from` on.
             Some(d) => (
                 d.processed.smoothed.series.clone(),
-                (report.n_train + d.processed.modelled_from).saturating_sub(d.window),
+                (series.len() + d.processed.modelled_from).saturating_sub(d.window),
             ),
             None => (Vec::new(), 0),
         };
@@ -201,13 +212,16 @@ impl ForecastChart {
             title: title.into(),
             coefficient: term.name().into(),
             unit: term.unit().into(),
-            model: report.model.to_string(),
+            model: report.chosen_model.to_string(),
             history: series.to_vec(),
             n_train: report.n_train,
             fitted: report.fitted.clone(),
             smoothed,
             smoothed_from,
             forecast: report.forecast.clone(),
+            interval_lo: report.intervals.p80.lo.clone(),
+            interval_hi: report.intervals.p80.hi.clone(),
+            threshold: report.threshold.as_ref().map(|t| t.value),
             holdout_predicted: report
                 .validation
                 .as_ref()
@@ -246,7 +260,7 @@ impl ForecastChart {
         let fitted: Vec<(f64, f64)> = self
             .fitted
             .iter()
-            .take(n_train)
+            .take(n)
             .enumerate()
             .map(|(i, &v)| (self.x_of(i), v))
             .collect();
@@ -269,9 +283,9 @@ impl ForecastChart {
                 }
             })
             .unwrap_or(1.0);
-        // The forecast's origin: the last training point.
-        let origin = if n_train > 0 {
-            self.x_of(n_train - 1)
+        // The forecast's origin: the last history point.
+        let origin = if n > 0 {
+            self.x_of(n - 1)
         } else if self.x.is_empty() {
             0.0
         } else {
@@ -283,6 +297,19 @@ impl ForecastChart {
             .enumerate()
             .map(|(k, &v)| (origin + (k + 1) as f64 * step, v))
             .collect();
+        let steps = self
+            .interval_lo
+            .len()
+            .min(self.interval_hi.len())
+            .min(forecast.len());
+        let band: Vec<(f64, f64)> = (0..steps)
+            .map(|k| (forecast[k].0, self.interval_hi[k]))
+            .chain(
+                (0..steps)
+                    .rev()
+                    .map(|k| (forecast[k].0, self.interval_lo[k])),
+            )
+            .collect();
         let predicted: Vec<(f64, f64)> = self
             .holdout_predicted
             .iter()
@@ -292,10 +319,18 @@ impl ForecastChart {
             .collect();
 
         let ok = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
-        let all: Vec<(f64, f64)> = [&hist, &fitted, &smoothed, &forecast, &predicted]
+        let threshold: Vec<(f64, f64)> = self
+            .threshold
+            .filter(|t| t.is_finite())
+            .map(|t| (hist.first().map_or(origin, |p| p.0), t))
             .into_iter()
-            .flat_map(|s| s.iter().filter(ok).copied())
             .collect();
+        let all: Vec<(f64, f64)> = [
+            &hist, &fitted, &smoothed, &forecast, &band, &predicted, &threshold,
+        ]
+        .into_iter()
+        .flat_map(|s| s.iter().filter(ok).copied())
+        .collect();
         let xe = extent(lin, all.iter().map(|p| &p.0))?;
         let ye = extent(lin, all.iter().map(|p| &p.1))?;
         // Room for the shaded holdout to reach half a step past its last point.
@@ -321,6 +356,7 @@ impl ForecastChart {
             fitted,
             smoothed,
             forecast,
+            band,
             predicted,
             origin,
             holdout,
@@ -339,6 +375,7 @@ impl ForecastChart {
             ref fitted,
             ref smoothed,
             ref forecast,
+            ref band,
             ref predicted,
             origin,
             holdout,
@@ -350,6 +387,7 @@ impl ForecastChart {
                 n,
                 n_train,
                 Shown {
+                    band: !band.is_empty(),
                     smoothed: !smoothed.is_empty(),
                     fitted: !fitted.is_empty(),
                     predicted: !predicted.is_empty(),
@@ -415,8 +453,8 @@ impl ForecastChart {
             .attr("clip-path", &plot.clip())
             .attr("class", "gc-data-layer")
             .open();
-        if n_train > 0
-            && (n_train < n || !forecast.is_empty())
+        if n > 0
+            && !forecast.is_empty()
             && let Some(x) = plot.x.map(origin)
         {
             svg.elem("g").attr("class", Role::Muted.class()).open();
@@ -428,6 +466,32 @@ impl ForecastChart {
                 .num("y2", plot.area.bottom())
                 .attr("stroke", "currentColor")
                 .attr("stroke-dasharray", "3 3")
+                .end();
+            svg.close("g");
+        }
+        if !band.is_empty() {
+            let outline: Vec<(f64, f64)> = map(band).into_iter().flatten().collect();
+            svg.elem("g").attr("class", Role::Forecast.class()).open();
+            svg.elem("polygon")
+                .attr("class", "gc-shade gc-interval-80")
+                .points(&outline)
+                .attr("fill", "currentColor")
+                .attr("fill-opacity", "0.15")
+                .end();
+            svg.close("g");
+        }
+        if let Some(t) = self.threshold.filter(|t| t.is_finite())
+            && let Some(y) = plot.y.map(t)
+        {
+            svg.elem("g").attr("class", Role::Muted.class()).open();
+            svg.elem("line")
+                .attr("class", "gc-threshold")
+                .num("x1", plot.area.x)
+                .num("y1", y)
+                .num("x2", plot.area.right())
+                .num("y2", y)
+                .attr("stroke", "currentColor")
+                .attr("stroke-dasharray", "8 3 2 3")
                 .end();
             svg.close("g");
         }
@@ -463,7 +527,7 @@ impl ForecastChart {
         if !forecast.is_empty() {
             // Joined to the last fitted value so the forecast continues it.
             let mut path = Vec::with_capacity(forecast.len() + 1);
-            if let Some(&last) = fitted.last().filter(|_| fitted.len() == n_train) {
+            if let Some(&last) = fitted.last().filter(|_| fitted.len() == n) {
                 path.push(last);
             }
             path.extend(forecast);
@@ -515,10 +579,12 @@ impl ForecastChart {
                 "smoothed",
             ));
         }
-        let model = if self.model.is_empty() {
-            "GM(1,1)".to_string()
-        } else {
-            format!("{} GM(1,1)", self.model)
+        let model = match self.model.as_str() {
+            "" => "GM(1,1)".to_string(),
+            "linear" => "least-squares line".to_string(),
+            "mean" => "training mean".to_string(),
+            "last" => "last value".to_string(),
+            name => format!("{name} GM(1,1)"),
         };
         if shown.fitted {
             e.push(Entry::new(
@@ -542,6 +608,25 @@ impl ForecastChart {
                     "forecast ({steps} step{})",
                     if steps == 1 { "" } else { "s" }
                 ),
+            ));
+        }
+        if shown.band {
+            e.push(Entry::new(
+                Swatch::Area {
+                    role: Role::Forecast,
+                    opacity_class: "gc-shade",
+                },
+                "80 % prediction interval",
+            ));
+        }
+        if let Some(t) = self.threshold.filter(|t| t.is_finite()) {
+            e.push(Entry::new(
+                Swatch::Line {
+                    role: Role::Muted,
+                    width: 1.0,
+                    dash: Some("8 3 2 3"),
+                },
+                format!("threshold {}", with_unit(&significant(t, 3), &self.unit)),
             ));
         }
         if shown.predicted {
@@ -591,7 +676,7 @@ mod tests {
             holdout,
             ..ForecastRequest::default()
         };
-        let report = forecast(&s, &req).expect("forecast");
+        let report = forecast(&s, None, &req).expect("forecast");
         ForecastChart::from_report("SN-7 · x · N", Term::N, &s, &report)
     }
 
@@ -652,15 +737,15 @@ mod tests {
             .collect();
         assert_eq!(fc.len(), 10);
         assert!(fc.iter().all(|&(x, y)| area.contains(x, y)));
-        // Step 1 of the forecast is at history point 21 (after 20 training
-        // points), step 10 past the end of the history.
+        // Step 1 of the forecast is one step after the last history point.
+        let step = hist[23].0 - hist[22].0;
         assert!(
-            (fc[0].0 - hist[20].0).abs() < 0.2,
+            (fc[0].0 - (hist[23].0 + step)).abs() < 0.2,
             "{} {}",
             fc[0].0,
-            hist[20].0
+            hist[23].0
         );
-        assert!(fc[9].0 > hist[23].0);
+        assert!(fc.iter().all(|p| p.0 > hist[23].0));
         let shade = by_class(&doc, "gc-holdout-region")
             .next()
             .expect("a holdout region");
@@ -671,6 +756,33 @@ mod tests {
         // The forecast line starts at the last fitted point.
         let line = by_class(&doc, "gc-forecast-line").next().unwrap();
         assert_eq!(points(line).len(), 11);
+    }
+
+    #[test]
+    fn the_interval_band_and_the_threshold_line_are_drawn() {
+        let s = series();
+        let req = ForecastRequest {
+            horizon: 10,
+            threshold: Some(0.0062),
+            ..ForecastRequest::default()
+        };
+        let report = forecast(&s, None, &req).expect("forecast");
+        let c = ForecastChart::from_report("t", Term::N, &s, &report);
+        assert_eq!(c.interval_lo.len(), 10);
+        assert!(c.interval_lo.iter().zip(&c.forecast).all(|(lo, f)| lo < f));
+        let svg = c.render(Size::DEFAULT);
+        let doc = parse(&svg);
+        assert_eq!(by_class(&doc, "gc-interval-80").count(), 1);
+        assert_eq!(by_class(&doc, "gc-threshold").count(), 1);
+        let texts = all_text(&doc);
+        assert!(
+            texts.iter().any(|t| t == "80 % prediction interval"),
+            "{texts:?}"
+        );
+        assert!(
+            texts.iter().any(|t| t.starts_with("threshold 0.0062")),
+            "{texts:?}"
+        );
     }
 
     #[test]

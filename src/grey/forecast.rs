@@ -1,7 +1,11 @@
-//! One-call API: [`forecast()`] fits the classic or the improved GM(1,1) to the
-//! training part of a series (all but the last `holdout` values), forecasts
-//! `horizon` values after it, measures accuracy (eqs. 10-15, Table 2) in
-//! sample and, with a holdout, out of sample.
+//! One-call API: [`forecast()`] fits a model (classic or improved GM(1,1),
+//! the line, the mean, or the best of them by rolling origin) to the whole
+//! series and forecasts `horizon` values past its end with prediction
+//! intervals ([`super::interval`]) and, given a threshold, the probability
+//! of crossing it. Accuracy (eqs. 10-15, Table 2) is measured in sample
+//! and, with a holdout, out of sample: a model fitted to all but the last
+//! `holdout` values forecasts them, next to the naive baselines and, given
+//! the points' standard errors, against the signal ([`super::signal`]).
 
 use std::fmt;
 use std::str::FromStr;
@@ -9,9 +13,12 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::accuracy::posterior_check;
-use super::improved::{
-    ImprovedParams, Processed, fit_improved, one_step_prediction, smoothed_target,
-};
+use super::auto::{self, Choice};
+use super::baseline::{self, Baseline};
+use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target};
+use super::interval::{self, Crossing, IntervalParams, Intervals};
+use super::models::{Concrete, predict};
+use super::signal::{SignalAccuracy, against_signal, grade_label};
 use super::{
     Accuracy, Gm11, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
     ResidualSkip, check_finite, level_ratio_test,
@@ -33,6 +40,41 @@ pub enum Model {
     Classic,
     /// The improved model of section 3.2.
     Improved,
+    /// The least-squares line.
+    Linear,
+    /// The training mean.
+    Mean,
+    /// The last value, held.
+    Last,
+    /// The one of the others with the smallest rolling-origin error
+    /// ([`super::auto`]).
+    Auto,
+}
+
+impl Model {
+    /// The concrete model, or `None` for [`Model::Auto`].
+    pub fn concrete(self) -> Option<Concrete> {
+        match self {
+            Model::Classic => Some(Concrete::Classic),
+            Model::Improved => Some(Concrete::Improved),
+            Model::Linear => Some(Concrete::Linear),
+            Model::Mean => Some(Concrete::Mean),
+            Model::Last => Some(Concrete::Last),
+            Model::Auto => None,
+        }
+    }
+}
+
+impl From<Concrete> for Model {
+    fn from(c: Concrete) -> Self {
+        match c {
+            Concrete::Classic => Model::Classic,
+            Concrete::Improved => Model::Improved,
+            Concrete::Linear => Model::Linear,
+            Concrete::Mean => Model::Mean,
+            Concrete::Last => Model::Last,
+        }
+    }
 }
 
 impl FromStr for Model {
@@ -41,9 +83,15 @@ impl FromStr for Model {
         match s {
             "classic" => Ok(Self::Classic),
             "improved" => Ok(Self::Improved),
+            "linear" => Ok(Self::Linear),
+            "mean" => Ok(Self::Mean),
+            "last" => Ok(Self::Last),
+            "auto" => Ok(Self::Auto),
             other => Err(GreyError::InvalidParameter {
                 parameter: "model",
-                reason: format!("expected \"classic\" or \"improved\", got {other:?}"),
+                reason: format!(
+                    "expected \"classic\", \"improved\", \"linear\", \"mean\", \"last\" or \"auto\", got {other:?}"
+                ),
             }),
         }
     }
@@ -51,10 +99,10 @@ impl FromStr for Model {
 
 impl fmt::Display for Model {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Classic => "classic",
-            Self::Improved => "improved",
-        })
+        match self.concrete() {
+            Some(c) => c.fmt(f),
+            None => f.write_str("auto"),
+        }
     }
 }
 
@@ -63,12 +111,16 @@ impl fmt::Display for Model {
 #[serde(default)]
 pub struct ForecastRequest {
     pub model: Model,
-    /// Values to forecast after the training part (<= [`MAX_HORIZON`]).
+    /// Values to forecast after the last one (<= [`MAX_HORIZON`]).
     pub horizon: usize,
     /// Last values held out for validation (0, or 2..len-4).
     pub holdout: usize,
     /// Used by [`Model::Improved`] only.
     pub improved: ImprovedParams,
+    /// The bootstrap behind the intervals.
+    pub intervals: IntervalParams,
+    /// Report the probability of exceeding this value within the horizon.
+    pub threshold: Option<f64>,
 }
 
 /// In-sample accuracy of a fit.
@@ -80,6 +132,7 @@ pub struct FitAccuracy {
     pub c_ratio_excl_first: f64,
     pub p_small_error: f64,
     pub grade: u8,
+    pub grade_label: &'static str,
     pub grade_p: u8,
     pub mape: Option<f64>,
 }
@@ -96,6 +149,7 @@ impl FitAccuracy {
             c_ratio_excl_first: rest.c_ratio,
             p_small_error: all.p_small_error,
             grade: all.grade,
+            grade_label: grade_label(all.grade),
             grade_p: all.grade_p,
             mape: all.mape,
         })
@@ -114,20 +168,52 @@ pub enum Against {
     Smoothed,
 }
 
-/// Out-of-sample accuracy over the held-out points.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A naive forecast's error over the holdout.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaselineError {
+    /// Mean absolute error against the held-out values (the series' unit).
+    pub mae: f64,
+}
+
+/// The naive forecasts of the holdout, made from the training part.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Baselines {
+    pub mean: BaselineError,
+    pub last: BaselineError,
+    pub linear: BaselineError,
+}
+
+/// Out-of-sample accuracy over the held-out points, predicted from the
+/// training part alone.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Validation {
     pub against: Against,
-    /// Population std of e over the K points / population std of the K targets.
+    /// Population std of e over the K points / population std of the K
+    /// targets (the paper's C, against the raw values).
     pub c_ratio: f64,
     pub p_small_error: f64,
     pub grade: u8,
+    pub grade_label: &'static str,
     pub grade_p: u8,
     pub mape: Option<f64>,
     pub s1: f64,
     pub s2: f64,
     pub actual: Vec<f64>,
+    /// The K-step forecast of the holdout from the training part.
     pub predicted: Vec<f64>,
+    /// Intervals of `predicted` (the training part's bootstrap).
+    pub intervals: Option<Intervals>,
+    /// Mean absolute error of `predicted` (the series' unit).
+    pub mae: f64,
+    /// The naive forecasts' errors; only against the raw values.
+    pub baselines: Option<Baselines>,
+    /// 1 - mae / (the smallest baseline mae): > 0 when the model beats
+    /// every naive forecast.
+    pub skill: Option<f64>,
+    /// C, P and grade against the signal under the held-out values, with
+    /// their standard errors removed ([`super::signal`]); `None` without
+    /// standard errors.
+    pub signal: Option<SignalAccuracy>,
 }
 
 impl Validation {
@@ -146,13 +232,41 @@ impl Validation {
             c_ratio,
             p_small_error,
             grade,
+            grade_label: grade_label(grade),
             grade_p,
             mape,
             s1,
             s2,
             actual: actual.to_vec(),
+            mae: baseline::mae(actual, &predicted),
             predicted,
+            intervals: None,
+            baselines: None,
+            skill: None,
+            signal: None,
         })
+    }
+
+    /// Adds the baselines from `train`, the skill and, given the held-out
+    /// points' standard errors, the accuracy against the signal.
+    fn with_baselines(mut self, train: &[f64], se: Option<&[f64]>) -> Self {
+        let k = self.actual.len();
+        let error = |b: Baseline| BaselineError {
+            mae: baseline::mae(&self.actual, &b.forecast(train, k)),
+        };
+        let baselines = Baselines {
+            mean: error(Baseline::Mean),
+            last: error(Baseline::Last),
+            linear: error(Baseline::Linear),
+        };
+        let best = [&baselines.mean, &baselines.last, &baselines.linear]
+            .iter()
+            .map(|b| b.mae)
+            .fold(f64::INFINITY, f64::min);
+        self.skill = (best > 0.0 && best.is_finite()).then(|| 1.0 - self.mae / best);
+        self.baselines = Some(baselines);
+        self.signal = se.map(|se| against_signal(&self.actual, &self.predicted, se));
+        self
     }
 }
 
@@ -165,43 +279,74 @@ pub struct ImprovedDiagnostics {
     /// The level-ratio shift constant c (also in `level_ratio.shift`).
     pub shift_constant: f64,
     pub window: usize,
-    /// Residual model of the last training window (eqs. 16-18), if applied.
+    /// Residual model of the last window (eqs. 16-18), if applied.
     pub residual: Option<ResidualCorrection>,
     pub residual_skipped: Option<ResidualSkip>,
-    /// In-sample accuracy against the smoothed measured training series
-    /// (outliers repaired, smoothed, breakpoints kept) instead of the raw one.
+    /// In-sample accuracy against the smoothed measured series (outliers
+    /// repaired, smoothed, breakpoints kept) instead of the raw one.
     pub fit_vs_smoothed: FitAccuracy,
 }
 
-/// Everything the CLI prints for one forecast.
+/// What went into the forecast's intervals ([`super::interval`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IntervalBasis {
+    /// Standard deviation of the model's structural misfit (the series'
+    /// unit).
+    pub structural_sd: f64,
+    /// RMS of the points' standard errors; `None` when none were given
+    /// (the intervals are then those of a future measured value).
+    pub point_se_rms: Option<f64>,
+    /// Bootstrap replicates that refitted.
+    pub replicates: usize,
+    /// Length of the resampled residual blocks.
+    pub block: usize,
+}
+
+/// Everything a forecast reports: the CLI prints it, the HTTP API serves it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ForecastReport {
+    /// The model asked for.
     pub model: Model,
-    /// Training length n = len - holdout.
+    /// The model that made the forecast (differs from `model` for `auto`).
+    pub chosen_model: Concrete,
+    /// `auto` only: every candidate's rolling-origin score on the training
+    /// part.
+    pub auto: Option<Choice>,
+    /// Series length (training part and holdout).
+    pub n: usize,
+    /// Training length of the validation, n - holdout.
     pub n_train: usize,
     pub holdout: usize,
     pub horizon: usize,
-    /// Development coefficient. Classic: of the (positivity-shifted) training
-    /// series; improved: of the last training window's modelled series
-    /// (smoothed + level-ratio shift).
-    pub a: f64,
+    /// Development coefficient of the model fitted to the whole series
+    /// (classic: of the positivity-shifted series; improved: of the last
+    /// window's modelled series); `None` for the line and the mean.
+    pub a: Option<f64>,
     /// Grey input, same series as `a`.
-    pub b: f64,
-    /// n in-sample values.
+    pub b: Option<f64>,
+    /// n in-sample values of the model fitted to the whole series.
     pub fitted: Vec<f64>,
-    /// `horizon` values after the training part.
+    /// `horizon` values after the last one, from the model fitted to the
+    /// whole series.
     pub forecast: Vec<f64>,
-    /// In-sample accuracy against the raw training series (improved under
+    /// 80 % and 95 % prediction intervals of the true coefficient, aligned
+    /// with `forecast`.
+    pub intervals: Intervals,
+    pub interval_basis: IntervalBasis,
+    /// Given a threshold: the probability of exceeding it within the
+    /// horizon and the first crossing.
+    pub threshold: Option<Crossing>,
+    /// In-sample accuracy against the raw series (improved under
     /// Truncate: over the modelled points only).
     #[serde(flatten)]
     pub accuracy: FitAccuracy,
-    /// Level-ratio test of the raw training series (diagnostic only).
+    /// Level-ratio test of the raw series (diagnostic only).
     pub level_ratio: LevelRatioTest,
     /// Classic only: constant added so that all values are positive (0 if
     /// they already are); a and b refer to the shifted series.
     pub positivity_shift: f64,
-    /// Classic: K-step forecast vs the raw held-out values. Improved: rolling
-    /// one-step forecasts from the data before each point, vs the raw values.
+    /// The holdout forecast from the training part, against the raw
+    /// held-out values.
     pub validation: Option<Validation>,
     /// Improved only: the same predictions against the smoothed series.
     pub validation_smoothed: Option<Validation>,
@@ -227,7 +372,11 @@ pub fn positivity_shift(x: &[f64]) -> f64 {
     floor - min
 }
 
-fn check_request(series: &[f64], req: &ForecastRequest) -> Result<usize, GreyError> {
+fn check_request(
+    series: &[f64],
+    se: Option<&[f64]>,
+    req: &ForecastRequest,
+) -> Result<usize, GreyError> {
     if req.horizon > MAX_HORIZON {
         return Err(GreyError::Request(RequestError::HorizonTooLarge {
             horizon: req.horizon,
@@ -242,6 +391,33 @@ fn check_request(series: &[f64], req: &ForecastRequest) -> Result<usize, GreyErr
         });
     }
     check_finite("series", series)?;
+    if let Some(se) = se {
+        if se.len() != series.len() {
+            return Err(GreyError::LengthMismatch {
+                parameter: "std_error",
+                left: se.len(),
+                right: series.len(),
+            });
+        }
+        if let Some((index, &value)) = se
+            .iter()
+            .enumerate()
+            .find(|(_, s)| !(s.is_finite() && **s >= 0.0))
+        {
+            return Err(GreyError::InvalidParameter {
+                parameter: "std_error",
+                reason: format!("value {value} at index {index} is not finite and >= 0"),
+            });
+        }
+    }
+    if let Some(t) = req.threshold
+        && !t.is_finite()
+    {
+        return Err(GreyError::InvalidParameter {
+            parameter: "threshold",
+            reason: format!("{t} is not finite"),
+        });
+    }
     if req.holdout >= series.len() {
         return Err(GreyError::Request(RequestError::HoldoutTooLarge {
             holdout: req.holdout,
@@ -262,104 +438,112 @@ fn check_request(series: &[f64], req: &ForecastRequest) -> Result<usize, GreyErr
     Ok(n)
 }
 
-/// Fits `req.model` to `series` and reports fit, forecast and validation.
-pub fn forecast(series: &[f64], req: &ForecastRequest) -> Result<ForecastReport, GreyError> {
-    let n = check_request(series, req)?;
-    let (train, test) = series.split_at(n);
-    match req.model {
-        Model::Classic => classic(train, test, req),
-        Model::Improved => improved(series, train, test, req),
-    }
-}
-
-fn classic(
-    train: &[f64],
-    test: &[f64],
-    req: &ForecastRequest,
-) -> Result<ForecastReport, GreyError> {
-    let c = positivity_shift(train);
-    let shifted: Vec<f64> = train.iter().map(|v| v + c).collect();
-    let gm = Gm11::fit(&shifted)?;
-    let unshift = |v: Vec<f64>| -> Vec<f64> { v.into_iter().map(|x| x - c).collect() };
-    let fitted = unshift(gm.fitted());
-    let forecast = unshift(gm.forecast(req.horizon)?);
-    let validation = if test.is_empty() {
-        None
-    } else {
-        Some(Validation::of(
-            Against::Raw,
-            test,
-            unshift(gm.forecast(test.len())?),
-        )?)
-    };
-    Ok(ForecastReport {
-        model: Model::Classic,
-        n_train: train.len(),
-        holdout: test.len(),
-        horizon: req.horizon,
-        a: gm.a,
-        b: gm.b,
-        accuracy: FitAccuracy::of(train, &fitted)?,
-        fitted,
-        forecast,
-        level_ratio: level_ratio_test(train),
-        positivity_shift: c,
-        validation,
-        validation_smoothed: None,
-        improved: None,
-    })
-}
-
-fn improved(
+/// Fits `req.model` to `series` (whose points have standard errors `se`,
+/// when known), forecasts `req.horizon` values past its end with
+/// intervals, and validates on the last `req.holdout` values with a model
+/// fitted to the rest.
+pub fn forecast(
     series: &[f64],
-    train: &[f64],
-    test: &[f64],
+    se: Option<&[f64]>,
     req: &ForecastRequest,
 ) -> Result<ForecastReport, GreyError> {
+    let n_train = check_request(series, se, req)?;
+    let (train, test) = series.split_at(n_train);
     let p = &req.improved;
-    let n = train.len();
-    let fit = fit_improved(train, p, req.horizon)?;
-    let window = fit.window;
-    let from = fit.fitted_from;
-    let modelled_fit = fit.fitted.get(from..).unwrap_or_default();
-    let accuracy = FitAccuracy::of(train.get(from..).unwrap_or_default(), modelled_fit)?;
-    let train_target = smoothed_target(train, p)?;
-    let fit_vs_smoothed =
-        FitAccuracy::of(train_target.get(from..).unwrap_or_default(), modelled_fit)?;
+    let (chosen, auto) = match req.model.concrete() {
+        Some(c) => (c, None),
+        None => {
+            let choice = auto::choose(train, req.horizon, p)?;
+            (choice.chosen, Some(choice))
+        }
+    };
+    let whole = predict(chosen, series, req.horizon, p)?;
+    let uncertainty = interval::bootstrap(chosen, series, se, &whole, p, &req.intervals)?;
+    let threshold = req
+        .threshold
+        .map(|t| interval::crossing(&uncertainty, &whole.forecast, series.len(), t));
+    let from = whole.fitted_from;
+    let accuracy = FitAccuracy::of(&series[from..], &whole.fitted[from..])?;
+
     let (validation, validation_smoothed) = if test.is_empty() {
         (None, None)
     } else {
-        let predicted = (n..series.len())
-            .map(|j| one_step_prediction(&series[..j], p, window))
-            .collect::<Result<Vec<f64>, GreyError>>()?;
-        let target = smoothed_target(series, p)?;
-        let smoothed_test = target.get(n..).unwrap_or_default();
-        (
-            Some(Validation::of(Against::Raw, test, predicted.clone())?),
-            Some(Validation::of(Against::Smoothed, smoothed_test, predicted)?),
-        )
+        let part = predict(chosen, train, test.len(), p)?;
+        let train_se = se.map(|s| &s[..n_train]);
+        let test_se = se.map(|s| &s[n_train..]);
+        let part_u = interval::bootstrap(chosen, train, train_se, &part, p, &req.intervals)?;
+        let mut raw = Validation::of(Against::Raw, test, part.forecast.clone())?
+            .with_baselines(train, test_se);
+        raw.intervals = Some(part_u.intervals);
+        let smoothed = if chosen == Concrete::Improved {
+            let target = smoothed_target(series, p)?;
+            Some(Validation::of(
+                Against::Smoothed,
+                target.get(n_train..).unwrap_or_default(),
+                part.forecast,
+            )?)
+        } else {
+            None
+        };
+        (Some(raw), smoothed)
     };
+
+    let (a, b, positivity_shift, improved) = match chosen {
+        Concrete::Classic => {
+            let c = self::positivity_shift(series);
+            let shifted: Vec<f64> = series.iter().map(|v| v + c).collect();
+            let gm = Gm11::fit(&shifted)?;
+            (Some(gm.a), Some(gm.b), c, None)
+        }
+        Concrete::Improved => {
+            let fit = fit_improved(series, p, req.horizon)?;
+            let target = smoothed_target(series, p)?;
+            let fit_vs_smoothed = FitAccuracy::of(
+                target.get(fit.fitted_from..).unwrap_or_default(),
+                fit.fitted.get(fit.fitted_from..).unwrap_or_default(),
+            )?;
+            (
+                Some(fit.model.gm.a),
+                Some(fit.model.gm.b),
+                0.0,
+                Some(ImprovedDiagnostics {
+                    shift_constant: fit.processed.shift(),
+                    window: fit.window,
+                    residual: fit.model.correction.clone(),
+                    residual_skipped: fit.model.skipped.clone(),
+                    fit_vs_smoothed,
+                    processed: fit.processed,
+                }),
+            )
+        }
+        Concrete::Linear | Concrete::Mean | Concrete::Last => (None, None, 0.0, None),
+    };
+
     Ok(ForecastReport {
-        model: Model::Improved,
-        n_train: n,
+        model: req.model,
+        chosen_model: chosen,
+        auto,
+        n: series.len(),
+        n_train,
         holdout: test.len(),
         horizon: req.horizon,
-        a: fit.model.gm.a,
-        b: fit.model.gm.b,
-        fitted: fit.fitted,
-        forecast: fit.forecast,
+        a,
+        b,
+        fitted: whole.fitted,
+        forecast: whole.forecast,
+        intervals: uncertainty.intervals,
+        interval_basis: IntervalBasis {
+            structural_sd: uncertainty.structural_sd,
+            point_se_rms: uncertainty.point_se_rms,
+            replicates: uncertainty.replicates,
+            block: req.intervals.block,
+        },
+        threshold,
         accuracy,
-        level_ratio: level_ratio_test(train),
-        positivity_shift: 0.0,
+        level_ratio: level_ratio_test(series),
+        positivity_shift,
         validation,
         validation_smoothed,
-        improved: Some(ImprovedDiagnostics {
-            shift_constant: fit.processed.shift(),
-            window: fit.window,
-            residual: fit.model.correction.clone(),
-            residual_skipped: fit.model.skipped.clone(),
-            fit_vs_smoothed,
-            processed: fit.processed,
-        }),
+        improved,
     })
 }

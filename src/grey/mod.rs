@@ -12,16 +12,26 @@
 //! - [`residual`]: residual-correction GM(1,1), eqs. 16-18.
 //! - [`rolling`]: the rolling ("metabolic") GM of section 3.2 step 3.
 //! - [`improved`]: the whole improved pipeline of section 3.2.
+//! - [`baseline`]: the naive forecasts (mean, last value, line) and MAE.
+//! - [`models`]: every forecasting model behind one call.
+//! - [`auto`]: the rolling-origin choice of `model=auto`.
+//! - [`interval`]: bootstrap prediction intervals and threshold crossing.
+//! - [`signal`]: C, P and grade against the signal (errors in variables).
 //! - [`mod@forecast`]: the one-call API, [`forecast()`], and its report.
 
 pub mod accuracy;
+pub mod auto;
+pub mod baseline;
 pub mod forecast;
 pub mod gm11;
 pub mod improved;
+pub mod interval;
 pub mod level_ratio;
+pub mod models;
 pub mod preprocess;
 pub mod residual;
 pub mod rolling;
+pub mod signal;
 
 pub use accuracy::{Accuracy, grade_from_c, grade_from_p, posterior_check};
 pub use forecast::{
@@ -30,11 +40,14 @@ pub use forecast::{
 };
 pub use gm11::{Gm11, MAX_ABS_A, MIN_POINTS};
 pub use improved::{ImprovedFit, ImprovedParams, Processed};
+pub use interval::{Band, Crossing, FirstCrossing, IntervalParams, Intervals};
 pub use level_ratio::{
     LevelRatioShift, LevelRatioTest, level_ratio_test, minimal_level_ratio_shift,
 };
+pub use models::Concrete;
 pub use preprocess::BreakpointPolicy;
 pub use residual::{CorrectedGm, ResidualCorrection, ResidualSkip};
+pub use signal::{SignalAccuracy, grade_label};
 
 use crate::wavelet::WaveletError;
 

@@ -204,12 +204,21 @@ pub async fn forecast(
         v["coefficient"] = json!(f.term.name());
         v["unit"] = json!(f.term.unit());
         v["series"] = json!(points_json(&f.points));
-        v["forecast_t"] = json!(
-            f.forecast_times_us()
-                .into_iter()
-                .map(rfc3339)
-                .collect::<Vec<_>>()
-        );
+        let times = f.forecast_times_us();
+        // The first crossing's index counts points of the history, whose
+        // forecast steps start at its length.
+        if let Some(crossing) = v
+            .get_mut("threshold")
+            .and_then(|t| t.get_mut("first_crossing"))
+        {
+            for (index, time) in [("index", "t"), ("lo", "t_lo"), ("hi", "t_hi")] {
+                let at = crossing[index]
+                    .as_u64()
+                    .and_then(|i| times.get((i as usize).checked_sub(f.points.len())?));
+                crossing[time] = json!(at.copied().map(rfc3339));
+            }
+        }
+        v["forecast_t"] = json!(times.into_iter().map(rfc3339).collect::<Vec<_>>());
         v["step_s"] = json!(f.step_us().map(|s| s as f64 / 1e6));
         json_bytes(&v)
     })

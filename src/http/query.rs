@@ -46,10 +46,26 @@ fn term(q: &Query) -> Result<Term, ApiError> {
         .unwrap_or(DEFAULT_TERM))
 }
 
-/// `model`: classic or improved (default [`Model::default`]).
+/// `model`: classic, improved, linear, mean, last or auto (default
+/// [`Model::default`]).
 fn model(q: &Query) -> Result<Model, ApiError> {
-    Ok(q.parsed::<Model>("model", "classic or improved")?
-        .unwrap_or_default())
+    Ok(
+        q.parsed::<Model>("model", "classic, improved, linear, mean, last or auto")?
+            .unwrap_or_default(),
+    )
+}
+
+/// `model` of the fleet view: the forecast cache holds the classic and
+/// the improved model only.
+fn cached_model(q: &Query) -> Result<Model, ApiError> {
+    match q.parsed::<Model>("model", "classic or improved")? {
+        None => Ok(Model::default()),
+        Some(m @ (Model::Classic | Model::Improved)) => Ok(m),
+        Some(m) => Err(ApiError::param(
+            "model",
+            format!("\"{m}\" is not cached; the fleet view ranks classic or improved forecasts"),
+        )),
+    }
 }
 
 fn axis(q: &Query) -> Option<String> {
@@ -86,7 +102,15 @@ impl EndpointQuery for HistoryQuery {
 
 /// `GET /v1/gyros/{serial}/forecast`.
 impl EndpointQuery for ForecastQuery {
-    const NAMES: &'static [&'static str] = &["axis", "coef", "model", "horizon", "holdout", "last"];
+    const NAMES: &'static [&'static str] = &[
+        "axis",
+        "coef",
+        "model",
+        "horizon",
+        "holdout",
+        "last",
+        "threshold",
+    ];
     fn read(q: &Query) -> Result<Self, ApiError> {
         let d = ForecastQuery::default();
         Ok(ForecastQuery {
@@ -99,6 +123,7 @@ impl EndpointQuery for ForecastQuery {
                 .integer("holdout", 0, 100_000)?
                 .map_or(d.holdout, |v| v as usize),
             last: q.integer("last", 4, 1_000_000)?.map(|v| v as usize),
+            threshold: q.number("threshold")?,
             axis: axis(q),
         })
     }
@@ -112,7 +137,15 @@ pub struct ForecastChartQuery {
 
 impl EndpointQuery for ForecastChartQuery {
     const NAMES: &'static [&'static str] = &[
-        "axis", "coef", "model", "horizon", "holdout", "last", "width", "height",
+        "axis",
+        "coef",
+        "model",
+        "horizon",
+        "holdout",
+        "last",
+        "threshold",
+        "width",
+        "height",
     ];
     fn read(q: &Query) -> Result<Self, ApiError> {
         let size = size(q)?;
@@ -168,7 +201,7 @@ impl EndpointQuery for FleetQuery {
                 .integer("horizon", 1, CACHED_HORIZON as i64)?
                 .map_or(d.horizon, |v| v as usize),
             threshold: q.number("threshold")?,
-            model: model(q)?,
+            model: cached_model(q)?,
             axis: axis(q),
         })
     }
@@ -265,8 +298,9 @@ mod tests {
         for (raw, name) in [
             ("coef=X", "coef"),
             ("horizon=1001", "horizon"),
-            ("model=linear", "model"),
+            ("model=holt", "model"),
             ("last=2", "last"),
+            ("threshold=x", "threshold"),
         ] {
             let e = ForecastQuery::parse(Some(raw)).err().unwrap();
             assert!(
@@ -274,6 +308,12 @@ mod tests {
                 "{raw}: {e:?}"
             );
         }
+        // The fleet ranks cached forecasts, which only the grey models have.
+        let e = FleetQuery::parse(Some("model=linear")).err().unwrap();
+        assert!(
+            matches!(&e, ApiError::BadParameter { name, .. } if name == "model"),
+            "{e:?}"
+        );
         let e = JobFilter::parse(Some("serial=-x")).err().unwrap();
         assert!(matches!(e, ApiError::BadParameter { name, .. } if name == "serial"));
     }

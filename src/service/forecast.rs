@@ -4,7 +4,7 @@
 //! job, deletion and reanalysis refreshes for the fleet view.
 
 use crate::fit::{DEFAULT_TERM, Term};
-use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, Model};
+use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, IntervalParams, Model};
 use crate::serial::Serial;
 use crate::storage::{FramePoint, Store, StoreError, StoredForecast};
 
@@ -27,6 +27,8 @@ pub struct ForecastQuery {
     pub holdout: usize,
     /// Forecast from the last this many values only.
     pub last: Option<usize>,
+    /// Report the probability of exceeding this value within the horizon.
+    pub threshold: Option<f64>,
 }
 
 impl Default for ForecastQuery {
@@ -38,6 +40,7 @@ impl Default for ForecastQuery {
             horizon: DEFAULT_HORIZON,
             holdout: 0,
             last: None,
+            threshold: None,
         }
     }
 }
@@ -54,26 +57,21 @@ pub struct Forecasted {
 }
 
 impl Forecasted {
-    /// The typical time between consecutive training points, µs: the
-    /// median step, or `None` with fewer than two distinct times.
+    /// The typical time between consecutive points, µs: the median step,
+    /// or `None` with fewer than two distinct times.
     pub fn step_us(&self) -> Option<i64> {
-        frame_spacing_us(self.training())
+        frame_spacing_us(&self.points)
     }
 
     /// The times of the forecast steps, µs: one step apart after the last
-    /// training point.
+    /// point (the forecast continues past the whole history).
     pub fn forecast_times_us(&self) -> Vec<i64> {
-        match (self.training().last(), self.step_us()) {
+        match (self.points.last(), self.step_us()) {
             (Some(last), Some(step)) => (1..=self.horizon as i64)
                 .map(|k| last.t_us + k * step)
                 .collect(),
             _ => Vec::new(),
         }
-    }
-
-    fn training(&self) -> &[FramePoint] {
-        let train = self.points.len() - self.holdout.min(self.points.len());
-        &self.points[..train]
     }
 
     /// The history's values.
@@ -127,9 +125,10 @@ pub async fn forecast(
         model: q.model,
         horizon: q.horizon,
         holdout: q.holdout,
+        threshold: q.threshold,
         ..ForecastRequest::default()
     };
-    let report = tokio::task::spawn_blocking(move || grey::forecast(&series, &request))
+    let report = tokio::task::spawn_blocking(move || grey::forecast(&series, None, &request))
         .await
         .map_err(|_| ServiceError::TaskFailed)??;
     Ok(Forecasted {
@@ -171,13 +170,18 @@ pub fn forecasts_for(
     [Model::Classic, Model::Improved]
         .into_iter()
         .filter_map(|model| {
+            // The fleet view reads point forecasts only: no bootstrap.
             let request = ForecastRequest {
                 model,
                 horizon: CACHED_HORIZON,
                 holdout: 0,
+                intervals: IntervalParams {
+                    replicates: 0,
+                    ..IntervalParams::default()
+                },
                 ..ForecastRequest::default()
             };
-            let report = grey::forecast(&series, &request).ok()?;
+            let report = grey::forecast(&series, None, &request).ok()?;
             Some(StoredForecast {
                 serial: serial.to_string(),
                 axis: axis.to_string(),
@@ -185,7 +189,7 @@ pub fn forecasts_for(
                 model,
                 latest,
                 at_horizon: report.forecast.get(DEFAULT_HORIZON - 1).copied(),
-                a: Some(report.a),
+                a: report.a,
                 grade: Some(i64::from(report.accuracy.grade)),
                 horizon: CACHED_HORIZON as i64,
                 path: report.forecast,
@@ -228,13 +232,14 @@ mod tests {
     }
 
     #[test]
-    fn forecast_steps_follow_the_median_spacing_of_the_training_part() {
+    fn forecast_steps_follow_the_median_spacing_after_the_last_point() {
         let points: Vec<FramePoint> = [0, 20, 40, 100, 120, 140, 1000]
             .iter()
             .map(|&s| point(s * 1_000_000, 1.0))
             .collect();
         let report = grey::forecast(
             &[1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6],
+            None,
             &ForecastRequest {
                 horizon: 2,
                 holdout: 2,
@@ -250,9 +255,9 @@ mod tests {
             points,
             report,
         };
-        // Training: 0, 20, 40, 100, 120 s; steps 20, 20, 60, 20 -> 20 s.
+        // Steps 20, 20, 60, 20, 20, 860 s -> median 20 s, after 1000 s.
         assert_eq!(f.step_us(), Some(20_000_000));
-        assert_eq!(f.forecast_times_us(), [140_000_000, 160_000_000]);
+        assert_eq!(f.forecast_times_us(), [1_020_000_000, 1_040_000_000]);
     }
 
     #[test]

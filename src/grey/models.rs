@@ -1,0 +1,111 @@
+//! The forecasting models behind one call, [`predict`]: the classic GM(1,1)
+//! (eqs. 1-9), the improved model of section 3.2, and the least-squares
+//! line, training mean and last value of [`super::baseline`]. The bootstrap of
+//! [`super::interval`] and the rolling-origin choice of [`super::auto`]
+//! refit a model through it many times.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::baseline::Baseline;
+use super::forecast::positivity_shift;
+use super::improved::{ImprovedParams, fit_improved};
+use super::{Gm11, GreyError};
+
+/// A model that makes a forecast (`auto` resolves to one of these).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Concrete {
+    Classic,
+    Improved,
+    Linear,
+    Mean,
+    /// The last value, held.
+    Last,
+}
+
+impl Concrete {
+    /// Every model, simplest first (the order [`super::auto`] prefers).
+    pub const ALL: [Concrete; 5] = [
+        Concrete::Mean,
+        Concrete::Last,
+        Concrete::Linear,
+        Concrete::Classic,
+        Concrete::Improved,
+    ];
+
+    /// Parameters the model fits to the series (for the residuals'
+    /// degrees of freedom).
+    pub fn parameters(self) -> usize {
+        match self {
+            Concrete::Mean | Concrete::Last => 1,
+            _ => 2,
+        }
+    }
+}
+
+impl fmt::Display for Concrete {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Concrete::Classic => "classic",
+            Concrete::Improved => "improved",
+            Concrete::Linear => "linear",
+            Concrete::Mean => "mean",
+            Concrete::Last => "last",
+        })
+    }
+}
+
+/// A model's in-sample values and forecast.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// One value per input point (the improved model: in-sample on its
+    /// first window, one-step predictions after it).
+    pub fitted: Vec<f64>,
+    /// First index of `fitted` the model made (later than 0 only when the
+    /// improved model cut off leading points).
+    pub fitted_from: usize,
+    /// `horizon` values after the last input point.
+    pub forecast: Vec<f64>,
+}
+
+/// Fits `model` to `x` and forecasts `horizon` values after it.
+pub fn predict(
+    model: Concrete,
+    x: &[f64],
+    horizon: usize,
+    improved: &ImprovedParams,
+) -> Result<Prediction, GreyError> {
+    match model {
+        Concrete::Classic => {
+            let c = positivity_shift(x);
+            let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
+            let gm = Gm11::fit(&shifted)?;
+            Ok(Prediction {
+                fitted: gm.fitted().into_iter().map(|v| v - c).collect(),
+                fitted_from: 0,
+                forecast: gm.forecast(horizon)?.into_iter().map(|v| v - c).collect(),
+            })
+        }
+        Concrete::Improved => {
+            let fit = fit_improved(x, improved, horizon)?;
+            Ok(Prediction {
+                fitted: fit.fitted,
+                fitted_from: fit.fitted_from,
+                forecast: fit.forecast,
+            })
+        }
+        Concrete::Linear => Ok(baseline(Baseline::Linear, x, horizon)),
+        Concrete::Mean => Ok(baseline(Baseline::Mean, x, horizon)),
+        Concrete::Last => Ok(baseline(Baseline::Last, x, horizon)),
+    }
+}
+
+fn baseline(b: Baseline, x: &[f64], horizon: usize) -> Prediction {
+    Prediction {
+        fitted: b.fitted(x),
+        fitted_from: 0,
+        forecast: b.forecast(x, horizon),
+    }
+}
