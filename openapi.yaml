@@ -550,7 +550,7 @@ paths:
               schema:
                 type: string
                 description: |
-                  RFC 4180 CSV, CRLF line ends: a header row `t,value_<unit>,run_id,frame`
+                  RFC 4180 CSV, CRLF line ends: a header row `t,value_<unit>,std_error_<unit>,run_id,frame`
                   (e.g. `value_deg_per_sqrt_h` for N), then one row per point. Numbers
                   are written with shortest round-trip precision.
           headers:
@@ -2050,12 +2050,13 @@ components:
       unevaluatedProperties: false
     HistoryPoint:
       type: object
-      required: [t, value, run_id, frame, method_version]
+      required: [t, value, std_error, run_id, frame, method_version]
       properties:
         t:
           $ref: '#/components/schemas/Time'
           description: Centre time of the frame.
         value: {type: number, description: "The coefficient, in the answer's `unit`."}
+        std_error: {type: [number, 'null'], minimum: 0, description: "Its one-sigma standard error from the frame's fit, in the answer's `unit`; null for frames stored before standard errors were kept."}
         run_id: {$ref: '#/components/schemas/Id'}
         frame: {type: integer, minimum: 0, description: Frame index within the run.}
         method_version: {type: integer, minimum: 1, description: Version of the analysis method that produced the frame.}

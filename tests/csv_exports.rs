@@ -170,13 +170,19 @@ async fn csv_exports_carry_the_json_numbers() {
         let json = get_json(&app, route, &p, None).await;
         let (header, rows) = get_csv(&app, route, &p, "text/csv", filename).await;
         let value_col = format!("value_{unit}");
-        assert_eq!(header, ["t", value_col.as_str(), "run_id", "frame"]);
+        let se_col = format!("std_error_{unit}");
+        assert_eq!(
+            header,
+            ["t", value_col.as_str(), se_col.as_str(), "run_id", "frame"]
+        );
         let points = json["points"].as_array().unwrap();
         assert_eq!(rows.len(), points.len());
         assert_eq!(rows.len(), 6);
         for (r, p) in rows.iter().zip(points) {
             assert_eq!(r["t"], p["t"].as_str().unwrap());
             same_number(&r[&value_col], &p["value"], "value");
+            // Frames keep their standard errors.
+            same_number(&r[&se_col], &p["std_error"], "std_error");
             assert_eq!(r["run_id"], p["run_id"].to_string());
             assert_eq!(r["frame"], p["frame"].to_string());
         }

@@ -618,6 +618,23 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
             assert_eq!(v["grade"], grade(got_c));
             assert_eq!(fc["forecast"].as_array().unwrap().len(), 5);
             assert_eq!(fc["forecast_t"].as_array().unwrap().len(), 5);
+            // The frames' standard errors reach the forecast: intervals for
+            // the true coefficient and C against the signal.
+            let points = fc["series"].as_array().unwrap();
+            assert!(
+                points
+                    .iter()
+                    .all(|p| p["std_error"].as_f64().is_some_and(|s| s > 0.0))
+            );
+            assert!(fc["interval_basis"]["point_se_rms"].as_f64().unwrap() > 0.0);
+            assert!(v["signal"]["grade_label"].is_string(), "{}", v["signal"]);
+            for (k, f) in f64s(&fc["forecast"]).iter().enumerate() {
+                let (lo, hi) = (
+                    &fc["intervals"]["95"]["lo"][k],
+                    &fc["intervals"]["95"]["hi"][k],
+                );
+                assert!(lo.as_f64().unwrap() < *f && *f < hi.as_f64().unwrap());
+            }
             assert_eq!(fc["series"].as_array().unwrap().len(), series.len());
         }
     }

@@ -136,22 +136,26 @@ pub fn unit_slug(term: Term) -> &'static str {
 pub struct HistoryPoint {
     pub t: String,
     pub value: f64,
+    /// Its standard error; an empty cell when the frame has none.
+    pub std_error: Option<f64>,
     pub run_id: i64,
     pub frame: i64,
 }
 
-/// `t,value_<unit>,run_id,frame`, one row per point.
+/// `t,value_<unit>,std_error_<unit>,run_id,frame`, one row per point.
 pub fn history_csv(term: Term, points: &[HistoryPoint]) -> String {
     let mut w = CsvWriter::new();
     w.row(&[
         "t".to_string(),
         format!("value_{}", unit_slug(term)),
+        format!("std_error_{}", unit_slug(term)),
         "run_id".to_string(),
         "frame".to_string(),
     ]);
     for p in points {
         w.text(&p.t)
             .number(p.value)
+            .opt_number(p.std_error)
             .integer(p.run_id)
             .integer(p.frame)
             .end_row();
@@ -327,13 +331,14 @@ mod tests {
             &[HistoryPoint {
                 t: "2026-01-01T00:00:10Z".into(),
                 value: 0.25,
+                std_error: Some(0.03),
                 run_id: 3,
                 frame: 0,
             }],
         );
         assert_eq!(
             csv,
-            "t,value_deg_per_sqrt_h,run_id,frame\r\n2026-01-01T00:00:10Z,0.25,3,0\r\n"
+            "t,value_deg_per_sqrt_h,std_error_deg_per_sqrt_h,run_id,frame\r\n2026-01-01T00:00:10Z,0.25,0.03,3,0\r\n"
         );
     }
 

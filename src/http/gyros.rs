@@ -88,7 +88,7 @@ pub async fn get(
 fn points_json(points: &[FramePoint]) -> Vec<Value> {
     points
         .iter()
-        .map(|p| json!({"t": rfc3339(p.t_us), "value": p.value, "run_id": p.run_id, "frame": p.frame, "method_version": p.method_version}))
+        .map(|p| json!({"t": rfc3339(p.t_us), "value": p.value, "std_error": p.std_error, "run_id": p.run_id, "frame": p.frame, "method_version": p.method_version}))
         .collect()
 }
 
@@ -181,6 +181,7 @@ fn history_points(points: &[FramePoint]) -> Vec<csv::HistoryPoint> {
         .map(|p| csv::HistoryPoint {
             t: rfc3339(p.t_us),
             value: p.value,
+            std_error: p.std_error,
             run_id: p.run_id,
             frame: p.frame,
         })

@@ -121,6 +121,9 @@ pub async fn forecast(
         points.drain(..points.len() - keep);
     }
     let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+    // The points' standard errors, when every frame has one (frames stored
+    // before they were kept have none).
+    let std_error: Option<Vec<f64>> = points.iter().map(|p| p.std_error).collect();
     let request = ForecastRequest {
         model: q.model,
         horizon: q.horizon,
@@ -128,9 +131,11 @@ pub async fn forecast(
         threshold: q.threshold,
         ..ForecastRequest::default()
     };
-    let report = tokio::task::spawn_blocking(move || grey::forecast(&series, None, &request))
-        .await
-        .map_err(|_| ServiceError::TaskFailed)??;
+    let report = tokio::task::spawn_blocking(move || {
+        grey::forecast(&series, std_error.as_deref(), &request)
+    })
+    .await
+    .map_err(|_| ServiceError::TaskFailed)??;
     Ok(Forecasted {
         axis,
         term: q.term,
@@ -228,6 +233,7 @@ mod tests {
             run_id: 1,
             frame: 0,
             method_version: crate::analysis::method::METHOD_VERSION,
+            std_error: None,
         }
     }
 

@@ -19,6 +19,8 @@ pub struct FrameRow {
     /// Q, N, B, K, R in practical units; NaN (stored as NULL) for a term
     /// the frame did not resolve.
     pub values: [f64; 5],
+    /// Their standard errors, same units; NaN (NULL) where there is none.
+    pub std_errors: [f64; 5],
 }
 
 /// One point of a coefficient history.
@@ -30,6 +32,8 @@ pub struct FramePoint {
     pub frame: i64,
     /// The analysis method that produced the frame.
     pub method_version: u32,
+    /// Standard error of `value`; `None` for frames stored without one.
+    pub std_error: Option<f64>,
 }
 
 /// The column holding `term`; a closed set, so never user text in SQL.
@@ -52,8 +56,9 @@ pub(super) async fn insert_frames(
     let stored = |v: f64| v.is_finite().then_some(v);
     for f in frames {
         sqlx::query(
-            "INSERT INTO frames (run_id, axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, method_version) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+            "INSERT INTO frames (run_id, axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, method_version, \
+                                 q_se, n_se, b_se, k_se, r_se) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
         )
         .bind(run_id)
         .bind(&f.axis)
@@ -67,6 +72,11 @@ pub(super) async fn insert_frames(
         .bind(stored(f.values[3]))
         .bind(stored(f.values[4]))
         .bind(method_version)
+        .bind(stored(f.std_errors[0]))
+        .bind(stored(f.std_errors[1]))
+        .bind(stored(f.std_errors[2]))
+        .bind(stored(f.std_errors[3]))
+        .bind(stored(f.std_errors[4]))
         .execute(&mut **tx)
         .await?;
     }
@@ -91,7 +101,8 @@ impl Store {
         // for long histories. Values travel as 17-digit text (`%!.17g`;
         // the `!` lifts SQLite's 16-digit cap), so they round-trip exactly.
         let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
-            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index, f.method_version) \
+            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index, f.method_version, \
+                 CASE WHEN f.{col}_se IS NULL THEN NULL ELSE printf('%!.17g', f.{col}_se) END) \
                ORDER BY f.t_us, f.run_id, f.frame_index) \
              FROM frames f JOIN runs r ON r.id = f.run_id \
              WHERE r.serial = ?1 AND f.axis = ?2 AND f.{col} IS NOT NULL AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
@@ -102,20 +113,25 @@ impl Store {
         .bind(to_us)
         .fetch_one(&self.reads)
         .await?;
-        let rows: Vec<(i64, String, i64, i64, u32)> =
+        let rows: Vec<(i64, String, i64, i64, u32, Option<String>)> =
             serde_json::from_str(packed.as_deref().unwrap_or("[]"))
                 .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
         rows.into_iter()
-            .map(|(t_us, value, run_id, frame, method_version)| {
-                let value = value.parse::<f64>().map_err(|e| {
-                    StoreError::Corrupt(format!("history of {serial}/{axis}: {value:?}: {e}"))
-                })?;
+            .map(|(t_us, value, run_id, frame, method_version, std_error)| {
+                let number = |text: &str| {
+                    text.parse::<f64>().map_err(|e| {
+                        StoreError::Corrupt(format!("history of {serial}/{axis}: {text:?}: {e}"))
+                    })
+                };
+                let value = number(&value)?;
+                let std_error = std_error.as_deref().map(number).transpose()?;
                 Ok(FramePoint {
                     t_us,
                     value,
                     run_id,
                     frame,
                     method_version,
+                    std_error,
                 })
             })
             .collect()
@@ -157,7 +173,7 @@ impl Store {
     /// The latest frame of each axis of a serial.
     pub async fn latest_frames(&self, serial: &str) -> Result<Vec<FrameRow>, StoreError> {
         let rows = sqlx::query(
-            "SELECT axis, frame_index, start_s, end_s, t_us, q, n, b, k, r FROM ( \
+            "SELECT axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, q_se, n_se, b_se, k_se, r_se FROM ( \
                SELECT f.*, ROW_NUMBER() OVER ( \
                  PARTITION BY f.axis ORDER BY f.t_us DESC, f.run_id DESC, f.frame_index DESC) AS pos \
                FROM frames f JOIN runs r ON r.id = f.run_id WHERE r.serial = ?1) \
@@ -174,18 +190,23 @@ impl Store {
                     start_s: r.try_get("start_s")?,
                     end_s: r.try_get("end_s")?,
                     t_us: r.try_get("t_us")?,
-                    values: coefficient_columns(r)?,
+                    values: coefficient_columns(r, "")?,
+                    std_errors: coefficient_columns(r, "_se")?,
                 })
             })
             .collect()
     }
 }
 
-/// The five coefficient columns of a row, NULL (not resolved) as NaN.
-fn coefficient_columns(row: &sqlx::sqlite::SqliteRow) -> Result<[f64; 5], StoreError> {
+/// The five coefficient columns of a row (`suffix` "" for the values,
+/// "_se" for their standard errors), NULL as NaN.
+fn coefficient_columns(
+    row: &sqlx::sqlite::SqliteRow,
+    suffix: &str,
+) -> Result<[f64; 5], StoreError> {
     let mut out = [f64::NAN; 5];
     for (v, term) in out.iter_mut().zip(Term::ALL) {
-        let stored: Option<f64> = row.try_get(column(term))?;
+        let stored: Option<f64> = row.try_get(format!("{}{suffix}", column(term)).as_str())?;
         *v = stored.unwrap_or(f64::NAN);
     }
     Ok(out)

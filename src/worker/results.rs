@@ -17,6 +17,10 @@ pub fn frame_rows(report: &AnalysisReport, started_us: i64) -> Vec<FrameRow> {
                 end_s: f.end_s,
                 t_us: started_us + (f.centre_s * 1e6).round() as i64,
                 values: f.coefficients.to_array(),
+                std_errors: f
+                    .std_error
+                    .as_ref()
+                    .map_or([f64::NAN; 5], |se| se.to_array()),
             })
         })
         .collect()
