@@ -91,6 +91,7 @@ check "gyro page finished loading" "$OUT/gyro.html" 'data-ready="yes"'
 check "gyro page has forecast charts" "$OUT/gyro.html" '<svg'
 check "forecast chart axis carries its unit" "$OUT/gyro.html" 'N \(deg/√h\)'
 check "forecast legend has C and P" "$OUT/gyro.html" 'C = [0-9]'
+check "forecast chart shows its 80 % interval" "$OUT/gyro.html" '80 % prediction interval'
 
 browse run "#/run/1"
 check "run page finished loading" "$OUT/run.html" 'data-ready="yes"'

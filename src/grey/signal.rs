@@ -6,8 +6,9 @@
 //! error of known standard error se_k, both spreads hold that noise: a
 //! forecast that follows the true coefficient exactly still has
 //! S2 ~ rms(se) and C near 1 when the noise dominates the drift. With the
-//! noise independent of the signal and of the prediction,
-//!   S1_signal^2 = S1^2 - mean(se^2),  S2_signal^2 = S2^2 - mean(se^2),
+//! noise independent of the signal and of the prediction, and population
+//! variances (1/n) holding (n - 1)/n of it,
+//!   S1_signal^2 = S1^2 - v,  S2_signal^2 = S2^2 - v,  v = mean(se^2) (n - 1) / n,
 //! and C_signal = S2_signal / S1_signal. P is the share of points whose
 //! error lies within 0.6745 S1; for the signal's errors, taken as normal
 //! with the errors' mean and spread S2_signal, it is
@@ -43,7 +44,9 @@ pub struct SignalAccuracy {
 /// points have standard errors `se`.
 pub fn against_signal(actual: &[f64], predicted: &[f64], se: &[f64]) -> SignalAccuracy {
     let n = actual.len().min(predicted.len()).min(se.len());
-    let noise = se[..n].iter().map(|s| s * s).sum::<f64>() / n.max(1) as f64;
+    // Population variances (1/n, eqs. 13-14) hold (n - 1)/n of the noise.
+    let noise = se[..n].iter().map(|s| s * s).sum::<f64>() / n.max(1) as f64
+        * (n.saturating_sub(1) as f64 / n.max(1) as f64);
     let errors: Vec<f64> = actual[..n]
         .iter()
         .zip(&predicted[..n])

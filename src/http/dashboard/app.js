@@ -178,7 +178,7 @@ async function gyroPage(serial) {
     coefs, el("h2", { text: "Runs" }), runList, el("h2", { text: "Histories and forecasts" }), charts);
   for (const a of g.axes) {
     for (const c of ["N", "B"]) {
-      const label = `${c}, axis ${a.axis}: history, smoothed, fit and forecast`;
+      const label = `${c}, axis ${a.axis}: history, fit and forecast with its 80 % interval`;
       // A term no frame resolves has no history to forecast: say so rather
       // than ask for a forecast the server must refuse.
       const h = await api(`/v1/gyros/${s}/coefficients?` + new URLSearchParams({ axis: a.axis, coef: c }));
@@ -189,7 +189,10 @@ async function gyroPage(serial) {
         charts.append(box);
         continue;
       }
-      const q = new URLSearchParams({ axis: a.axis, coef: c, model: "improved", horizon: "30" });
+      // The model with the smallest rolling-origin error, with its 80 %
+      // interval, and the fleet table's threshold line when it is about c.
+      const q = new URLSearchParams({ axis: a.axis, coef: c, model: "auto", horizon: "30" });
+      if (fleetState.threshold !== "" && fleetState.coef === c) q.set("threshold", fleetState.threshold);
       charts.append(await chart(`/v1/gyros/${s}/forecast.svg?` + q, label));
     }
   }
