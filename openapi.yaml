@@ -1056,10 +1056,11 @@ paths:
       operationId: fleet
       summary: Every gyro and axis ranked by forecast risk
       description: |
-        One row per gyro and axis from the forecast cache: first the rows
-        whose forecast reaches `threshold` soonest, then by how far the
-        forecast at `horizon` rises relative to the threshold (or, without
-        one, to the latest value).
+        One row per gyro and axis from the forecast cache. With a
+        `threshold`: first by the probability of exceeding it within
+        `horizon` frames (`p_exceed`), then by the first forecast step that
+        reaches it; then by how far the forecast at `horizon` rises
+        relative to the threshold (or, without one, to the latest value).
 
         **CSV**: send `Accept: text/csv` to download this as CSV. CSV is
         chosen when `text/csv` (or `text/*`) is acceptable with a higher q
@@ -1106,7 +1107,7 @@ paths:
                 type: string
                 description: |
                   RFC 4180 CSV, CRLF line ends: the header
-                  `serial,axis,latest_<unit>,forecast_at_horizon_<unit>,grade,trend_a,first_step_over_threshold,risk`
+                  `serial,axis,latest_<unit>,forecast_at_horizon_<unit>,grade,trend_a,first_step_over_threshold,risk,p_exceed`
                   (unit as in `value_<unit>` of the history), then one row per ranked
                   row, riskiest first; an absent value is an empty field.
           headers:
@@ -2321,7 +2322,7 @@ components:
     # ------------------------------------------------------------------- fleet
     FleetRow:
       type: object
-      required: [serial, axis, latest, forecast_at_horizon, grade, trend_a, first_step_over_threshold, risk]
+      required: [serial, axis, latest, forecast_at_horizon, grade, trend_a, first_step_over_threshold, risk, p_exceed]
       properties:
         serial: {$ref: '#/components/schemas/SerialString'}
         axis: {type: string}
@@ -2337,6 +2338,11 @@ components:
           minimum: 1
           description: First forecast step (frame) at or over `threshold`; null without a threshold or crossing.
         risk: {type: number, description: forecast_at_horizon divided by the threshold (or by latest without one); dimensionless.}
+        p_exceed:
+          type: [number, 'null']
+          minimum: 0
+          maximum: 1
+          description: With a threshold, the probability that the coefficient exceeds it within `horizon` frames (the largest single-step normal probability of the cached forecast and its standard deviation); null without a threshold or for forecasts cached before standard deviations were kept. Rows rank by it first.
       additionalProperties: false
     Fleet:
       type: object

@@ -54,6 +54,7 @@ async fn main() {
                     grade: Some(2),
                     horizon: 120,
                     path: path.clone(),
+                    path_sd: Some(report.forecast_sd.clone()),
                 })
             })
             .collect();

@@ -210,7 +210,8 @@ async fn csv_exports_carry_the_json_numbers() {
             "grade",
             "trend_a",
             "first_step_over_threshold",
-            "risk"
+            "risk",
+            "p_exceed"
         ]
     );
     let jrows = json["rows"].as_array().unwrap();
@@ -233,6 +234,7 @@ async fn csv_exports_carry_the_json_numbers() {
             "first_step_over_threshold",
         );
         same_number(&r["risk"], &j["risk"], "risk");
+        same_number(&r["p_exceed"], &j["p_exceed"], "p_exceed");
     }
 
     // Analysis: one row per frame and axis, timed like the history.

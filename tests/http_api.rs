@@ -852,6 +852,25 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
         "forecast refreshed: {} vs {a}",
         row["trend_a"]
     );
+    // With a threshold every refreshed row has its crossing probability:
+    // certain below the history, impossible far above it.
+    let latest = *series.last().unwrap();
+    for (threshold, p) in [(0.5 * latest, 1.0), (100.0 * latest, 0.0)] {
+        let q = format!("/v1/fleet?axis=x&coef=N&model=classic&threshold={threshold}");
+        let fleet = get_ok(&app, "/v1/fleet", &q).await;
+        let row = fleet["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["serial"] == "GYRO-B")
+            .expect("GYRO-B in fleet")
+            .clone();
+        let got = row["p_exceed"].as_f64().unwrap();
+        assert!(
+            (got - p).abs() < 1e-6,
+            "threshold {threshold}: p_exceed {got}"
+        );
+    }
     let gyro_b = get_ok(&app, "/v1/gyros/{serial}", "/v1/gyros/GYRO-B").await;
     assert_eq!(gyro_b["runs"], 1);
     let b_jobs = get_ok(&app, "/v1/jobs", "/v1/jobs?serial=GYRO-B").await;

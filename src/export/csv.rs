@@ -174,6 +174,7 @@ pub struct FleetLine {
     pub trend_a: Option<f64>,
     pub first_step_over_threshold: Option<i64>,
     pub risk: f64,
+    pub p_exceed: Option<f64>,
 }
 
 /// One row per fleet row, riskiest first, with the coefficient's unit in
@@ -190,6 +191,7 @@ pub fn fleet_csv(term: Term, rows: &[FleetLine]) -> String {
         "trend_a".to_string(),
         "first_step_over_threshold".to_string(),
         "risk".to_string(),
+        "p_exceed".to_string(),
     ]);
     for r in rows {
         w.text(&r.serial)
@@ -200,6 +202,7 @@ pub fn fleet_csv(term: Term, rows: &[FleetLine]) -> String {
             .opt_number(r.trend_a)
             .opt_integer(r.first_step_over_threshold)
             .number(r.risk)
+            .opt_number(r.p_exceed)
             .end_row();
     }
     w.finish()

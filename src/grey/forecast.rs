@@ -332,6 +332,9 @@ pub struct ForecastReport {
     /// 80 % and 95 % prediction intervals of the true coefficient, aligned
     /// with `forecast`.
     pub intervals: Intervals,
+    /// Standard deviation of the forecast at each step, the intervals'
+    /// basis (the series' unit).
+    pub forecast_sd: Vec<f64>,
     pub interval_basis: IntervalBasis,
     /// Given a threshold: the probability of exceeding it within the
     /// horizon and the first crossing.
@@ -532,6 +535,7 @@ pub fn forecast(
         fitted: whole.fitted,
         forecast: whole.forecast,
         intervals: uncertainty.intervals,
+        forecast_sd: uncertainty.sd,
         interval_basis: IntervalBasis {
             structural_sd: uncertainty.structural_sd,
             point_se_rms: uncertainty.point_se_rms,

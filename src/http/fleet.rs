@@ -52,6 +52,7 @@ fn line(r: &Ranked) -> csv::FleetLine {
         trend_a: r.row.a,
         first_step_over_threshold: r.first_crossing.map(|i| i as i64),
         risk: r.risk,
+        p_exceed: r.p_exceed,
     }
 }
 
@@ -65,5 +66,6 @@ fn row_json(r: &Ranked) -> Value {
         "trend_a": r.row.a,
         "first_step_over_threshold": r.first_crossing,
         "risk": r.risk,
+        "p_exceed": r.p_exceed,
     })
 }

@@ -47,6 +47,9 @@ pub struct Ranked {
     pub first_crossing: Option<usize>,
     /// The forecast at the horizon over the threshold (or the latest value).
     pub risk: f64,
+    /// With a threshold and cached standard deviations: the probability
+    /// that the coefficient exceeds the threshold within the horizon.
+    pub p_exceed: Option<f64>,
 }
 
 impl Ranked {
@@ -54,6 +57,10 @@ impl Ranked {
         let at_horizon = *row.path.get(horizon.checked_sub(1)?)?;
         let first_crossing =
             threshold.and_then(|t| row.path.iter().position(|v| *v >= t).map(|i| i + 1));
+        let p_exceed = threshold.and_then(|t| {
+            let sd = row.path_sd.as_ref()?;
+            Some(exceed_probability(&row.path[..horizon], sd, t))
+        });
         let reference = threshold.unwrap_or(row.latest);
         let risk = if reference.abs() > 0.0 {
             at_horizon / reference
@@ -65,16 +72,38 @@ impl Ranked {
             at_horizon,
             first_crossing,
             risk,
+            p_exceed,
         })
     }
 
     fn riskier_first(a: &Ranked, b: &Ranked) -> Ordering {
         let crossing = |r: &Ranked| r.first_crossing.unwrap_or(usize::MAX);
-        crossing(a)
-            .cmp(&crossing(b))
+        let p = |r: &Ranked| r.p_exceed.unwrap_or(-1.0);
+        p(b).total_cmp(&p(a))
+            .then_with(|| crossing(a).cmp(&crossing(b)))
             .then_with(|| b.risk.total_cmp(&a.risk))
             .then_with(|| a.row.serial.cmp(&b.row.serial))
     }
+}
+
+/// P(exceeding `threshold` at some step): the largest single-step normal
+/// probability. The forecast's uncertainty is mostly its parameters and a
+/// persistent misfit, which move all steps together, so the steps cross
+/// nearly as one and the largest step's probability is the whole path's
+/// (a lower bound otherwise).
+pub fn exceed_probability(path: &[f64], sd: &[f64], threshold: f64) -> f64 {
+    path.iter()
+        .zip(sd)
+        .map(|(f, s)| {
+            if *s > 0.0 {
+                0.5 * statrs::function::erf::erfc((threshold - f) / (s * std::f64::consts::SQRT_2))
+            } else if *f > threshold {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Ranks cached forecasts, riskiest first. Rows whose cached path is
@@ -109,6 +138,7 @@ mod tests {
             a: None,
             grade: None,
             horizon: path.len() as i64,
+            path_sd: None,
             path,
         }
     }
@@ -132,6 +162,28 @@ mod tests {
         let r = rank(rows, 2, None);
         assert_eq!(r[0].row.serial, "fast");
         assert_eq!(r[0].at_horizon, 2.0);
+    }
+
+    #[test]
+    fn with_standard_deviations_the_likeliest_crossing_ranks_first() {
+        let mut sure = row("sure", 1.0, vec![1.2, 1.4, 1.6]);
+        sure.path_sd = Some(vec![0.01; 3]);
+        let mut vague = row("vague", 1.0, vec![1.2, 1.5, 1.7]);
+        vague.path_sd = Some(vec![1.0; 3]);
+        let old = row("old", 1.0, vec![2.0, 2.0, 2.0]);
+        let r = rank(vec![vague, old, sure], 3, Some(1.55));
+        let order: Vec<&str> = r.iter().map(|x| x.row.serial.as_str()).collect();
+        // "sure" crosses at step 3 almost certainly; "vague" crosses sooner
+        // on its point forecast but is a coin toss; rows cached without
+        // standard deviations come last.
+        assert_eq!(order, ["sure", "vague", "old"]);
+        assert!(r[0].p_exceed.unwrap() > 0.99);
+        assert!(
+            (r[1].p_exceed.unwrap() - 0.56).abs() < 0.02,
+            "{:?}",
+            r[1].p_exceed
+        );
+        assert_eq!(r[2].p_exceed, None);
     }
 
     #[test]

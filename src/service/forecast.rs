@@ -14,6 +14,9 @@ use super::ServiceError;
 /// horizon up to this from the cache.
 pub const CACHED_HORIZON: usize = 120;
 
+/// Bootstrap replicates behind each cached forecast's standard deviations.
+const CACHED_REPLICATES: usize = 50;
+
 /// What a forecast request asks for; `None` fields take their defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForecastQuery {
@@ -169,24 +172,27 @@ pub fn forecasts_for(
     points: &[FramePoint],
 ) -> Vec<StoredForecast> {
     let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+    let std_error: Option<Vec<f64>> = points.iter().map(|p| p.std_error).collect();
     let Some(&latest) = series.last() else {
         return Vec::new();
     };
     [Model::Classic, Model::Improved]
         .into_iter()
         .filter_map(|model| {
-            // The fleet view reads point forecasts only: no bootstrap.
+            // The fleet view ranks by the probability of exceeding a
+            // threshold, from each step's standard deviation: a smaller
+            // bootstrap than on demand, since every job refreshes them all.
             let request = ForecastRequest {
                 model,
                 horizon: CACHED_HORIZON,
                 holdout: 0,
                 intervals: IntervalParams {
-                    replicates: 0,
+                    replicates: CACHED_REPLICATES,
                     ..IntervalParams::default()
                 },
                 ..ForecastRequest::default()
             };
-            let report = grey::forecast(&series, None, &request).ok()?;
+            let report = grey::forecast(&series, std_error.as_deref(), &request).ok()?;
             Some(StoredForecast {
                 serial: serial.to_string(),
                 axis: axis.to_string(),
@@ -198,6 +204,7 @@ pub fn forecasts_for(
                 grade: Some(i64::from(report.accuracy.grade)),
                 horizon: CACHED_HORIZON as i64,
                 path: report.forecast,
+                path_sd: Some(report.forecast_sd),
             })
         })
         .collect()

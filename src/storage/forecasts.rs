@@ -28,6 +28,9 @@ pub struct StoredForecast {
     pub horizon: i64,
     /// The forecast, one value per step ahead.
     pub path: Vec<f64>,
+    /// Its standard deviation at each step (the prediction intervals'
+    /// basis); `None` for rows cached before it was kept.
+    pub path_sd: Option<Vec<f64>>,
 }
 
 /// One gyro's row of the fleet view, before ranking.
@@ -49,7 +52,7 @@ impl Store {
         for f in forecasts {
             sqlx::query(
                 "INSERT INTO forecasts (serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, \
-                 path, updated_us) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+                 path, updated_us, path_sd) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
             )
             .bind(&f.serial)
             .bind(&f.axis)
@@ -60,8 +63,9 @@ impl Store {
             .bind(f.a)
             .bind(f.grade)
             .bind(f.horizon)
-            .bind(f.path.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>())
+            .bind(le_bytes(&f.path))
             .bind(now)
+            .bind(f.path_sd.as_deref().map(le_bytes))
             .execute(&mut *tx)
             .await?;
         }
@@ -132,7 +136,18 @@ impl Store {
 }
 
 const FLEET_COLUMNS: &str =
-    "serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, path";
+    "serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, path, path_sd";
+
+fn le_bytes(values: &[f64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn from_le_bytes(bytes: &[u8]) -> Vec<f64> {
+    bytes
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+        .collect()
+}
 
 /// A text column of `forecasts` read back as the type it was written from.
 fn parsed<T: std::str::FromStr>(r: &SqliteRow, column: &str) -> Result<T, StoreError> {
@@ -143,6 +158,7 @@ fn parsed<T: std::str::FromStr>(r: &SqliteRow, column: &str) -> Result<T, StoreE
 
 fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
     let path: Vec<u8> = r.try_get("path")?;
+    let path_sd: Option<Vec<u8>> = r.try_get("path_sd")?;
     Ok(FleetRow {
         serial: r.try_get("serial")?,
         axis: r.try_get("axis")?,
@@ -153,9 +169,7 @@ fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
         a: r.try_get("a")?,
         grade: r.try_get("grade")?,
         horizon: r.try_get("horizon")?,
-        path: path
-            .chunks_exact(8)
-            .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
-            .collect(),
+        path: from_le_bytes(&path),
+        path_sd: path_sd.as_deref().map(from_le_bytes),
     })
 }

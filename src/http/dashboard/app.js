@@ -95,14 +95,14 @@ async function fleetPage() {
       last_run: d ? d.last_run_started_at : null,
       n: ax ? ax.coefficients.N : null, b: ax ? ax.coefficients.B : null,
       latest: r.latest, forecast: r.forecast_at_horizon, grade: r.grade,
-      over: r.first_step_over_threshold, risk: r.risk,
+      over: r.first_step_over_threshold, risk: r.risk, p: r.p_exceed,
     };
   });
   const columns = [
     ["serial", "serial", true], ["axis", "axis", true], ["last_run", "last run (UTC)", true],
     ["n", "N (deg/√h)"], ["b", "B (deg/h)"], ["latest", `latest ${fleet.coefficient} (${unit})`],
     ["forecast", `${fleet.coefficient} at +${fleet.horizon} frames (${unit})`], ["grade", "grade"],
-    ["over", "first frame over threshold"], ["risk", "risk"],
+    ["over", "first frame over threshold"], ["p", "P(over threshold)"], ["risk", "risk"],
   ];
   function render() {
     const shown = rows
@@ -126,6 +126,7 @@ async function fleetPage() {
       el("td", { text: num(r.n) }), el("td", { text: num(r.b) }), el("td", { text: num(r.latest) }),
       el("td", { text: num(r.forecast) }), el("td", { text: r.grade === null ? "-" : String(r.grade) }),
       el("td", { class: r.over ? "over" : "", text: r.over ? "+" + r.over : "–" }),
+      el("td", { text: r.p === null || r.p === undefined ? "–" : Math.round(100 * r.p) + " %" }),
       el("td", { text: num(r.risk, 3) })));
     const table = el("table", { id: "fleet" }, el("thead", {}, head), el("tbody", {}, ...body));
     document.getElementById("fleet-holder").replaceChildren(table);
@@ -152,7 +153,7 @@ async function fleetPage() {
       input(`threshold (${unit})`, s.threshold, (v) => { s.threshold = v; }, { type: "number", step: "any" }),
       el("label", {}, "filter", filter)),
     el("div", { id: "fleet-holder" }),
-    el("p", { class: "muted", text: `${rows.length} rows (gyro × axis). Risk = forecast at the horizon ÷ threshold (÷ latest without one). Click a heading to sort.` }));
+    el("p", { class: "muted", text: `${rows.length} rows (gyro × axis). P = probability of exceeding the threshold within the horizon. Risk = forecast at the horizon ÷ threshold (÷ latest without one). Click a heading to sort.` }));
   render();
 }
 
