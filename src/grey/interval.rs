@@ -398,7 +398,7 @@ pub fn crossing(u: &Uncertainty, centre: &[f64], len: usize, threshold: f64) -> 
     let quantile = |q: f64| -> Option<usize> {
         let i = ((steps.len() - 1) as f64 * q).round() as usize;
         let s = steps[i];
-        (s != usize::MAX).then_some(len + s)
+        (s != usize::MAX).then(|| len + s)
     };
     Crossing {
         value: threshold,
