@@ -365,6 +365,67 @@ fn forecast_prints_the_contract_fields() {
     fails_with(&["forecast", path_str(&lines)], "");
 }
 
+#[test]
+fn forecast_with_standard_errors_and_a_threshold() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("n.csv");
+    // A drift of 60 % over 60 frames with 11 % estimation noise, as
+    // value,std_error pairs.
+    let rows: Vec<String> = (0..60)
+        .map(|k| {
+            let truth = 0.005 * (1.0 + 0.01 * k as f64);
+            let noise = 0.11 * truth * (((k * 37) % 11) as f64 - 5.0) / 5.0;
+            format!("{},{}", truth + noise, 0.11 * truth)
+        })
+        .collect();
+    std::fs::write(&file, rows.join("\n")).unwrap();
+    let r = json_ok(&[
+        "forecast",
+        path_str(&file),
+        "--model",
+        "auto",
+        "--horizon",
+        "20",
+        "--holdout",
+        "20",
+        "--threshold",
+        "0.0095",
+    ]);
+    assert_eq!(r["model"], "auto");
+    assert!(r["chosen_model"].is_string() && r["chosen_model"] != "auto");
+    assert_eq!(r["auto"]["scores"].as_array().unwrap().len(), 5);
+    assert!(r["interval_basis"]["point_se_rms"].as_f64().unwrap() > 0.0);
+    let f = r["forecast"].as_array().unwrap();
+    for (k, v) in f.iter().enumerate() {
+        let v = v.as_f64().unwrap();
+        let (lo80, hi80) = (
+            &r["intervals"]["80"]["lo"][k],
+            &r["intervals"]["80"]["hi"][k],
+        );
+        let (lo95, hi95) = (
+            &r["intervals"]["95"]["lo"][k],
+            &r["intervals"]["95"]["hi"][k],
+        );
+        assert!(lo95.as_f64() < lo80.as_f64() && lo80.as_f64() < Some(v));
+        assert!(Some(v) < hi80.as_f64() && hi80.as_f64() < hi95.as_f64());
+    }
+    // The truth reaches 0.0095 deg/sqrt(h) about 30 frames on: likely but
+    // not certain within 20 steps of a noisy 60-frame history.
+    let p = r["threshold"]["p_exceed"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p), "{p}");
+    let v = &r["validation"];
+    assert_eq!(v["predicted"].as_array().unwrap().len(), 20);
+    assert!(v["baselines"]["linear"]["mae"].as_f64().unwrap() > 0.0);
+    assert!(v["skill"].is_number());
+    assert!(v["signal"]["grade_label"].is_string());
+    // Mixed points (some with a standard error, some without) are refused.
+    std::fs::write(&file, "1,0.1\n2\n3,0.1\n4,0.1\n").unwrap();
+    fails_with(
+        &["forecast", path_str(&file)],
+        "point 2 has no standard error",
+    );
+}
+
 /// Rows of a Stable32 table: (AF, sigma, min sigma, max sigma).
 fn stable32_table(name: &str) -> Vec<(usize, f64, f64, f64)> {
     let text = std::fs::read_to_string(

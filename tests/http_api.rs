@@ -838,14 +838,7 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
     assert!(points.iter().all(|p| p["run_id"] == b_runs[1]));
     let series = history_values(&h);
     let (a, _, _) = gm11(&series, 0);
-    let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet?axis=x&coef=N&model=classic").await;
-    let row = fleet["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["serial"] == "GYRO-B")
-        .expect("GYRO-B in fleet")
-        .clone();
+    let row = fleet_row(&app, "/v1/fleet?axis=x&coef=N&model=classic", "GYRO-B").await;
     assert_eq!(row["latest"].as_f64().unwrap(), *series.last().unwrap());
     assert!(
         close(row["trend_a"].as_f64().unwrap(), a, 1e-9),
@@ -857,14 +850,7 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
     let latest = *series.last().unwrap();
     for (threshold, p) in [(0.5 * latest, 1.0), (100.0 * latest, 0.0)] {
         let q = format!("/v1/fleet?axis=x&coef=N&model=classic&threshold={threshold}");
-        let fleet = get_ok(&app, "/v1/fleet", &q).await;
-        let row = fleet["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["serial"] == "GYRO-B")
-            .expect("GYRO-B in fleet")
-            .clone();
+        let row = fleet_row(&app, &q, "GYRO-B").await;
         let got = row["p_exceed"].as_f64().unwrap();
         assert!(
             (got - p).abs() < 1e-6,
@@ -882,6 +868,18 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
             .all(|j| j["run_id"] == b_runs[1])
     );
     app.stop().await;
+}
+
+/// The row of `serial` in the fleet answer to `query`.
+async fn fleet_row(app: &TestApp, query: &str, serial: &str) -> Value {
+    let fleet = get_ok(app, "/v1/fleet", query).await;
+    fleet["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["serial"] == serial)
+        .unwrap_or_else(|| panic!("{serial} in fleet"))
+        .clone()
 }
 
 // ---- Operations and restarts ------------------------------------------------
