@@ -1588,8 +1588,8 @@ components:
       type: object
       required: [lo, hi]
       properties:
-        lo: {type: array, items: {type: number}, description: Lower bounds, coefficient unit.}
-        hi: {type: array, items: {type: number}, description: Upper bounds, coefficient unit.}
+        lo: {type: array, items: {$ref: '#/components/schemas/NullableNumber'}, description: Lower bounds, coefficient unit.}
+        hi: {type: array, items: {$ref: '#/components/schemas/NullableNumber'}, description: Upper bounds, coefficient unit.}
       additionalProperties: false
     PredictionIntervals:
       type: object
@@ -2262,6 +2262,10 @@ components:
               description: '`horizon` values after the last point, from the model fitted to the whole history.'
               items: {$ref: '#/components/schemas/NullableNumber'}
             intervals: {$ref: '#/components/schemas/PredictionIntervals'}
+            forecast_sd:
+              type: array
+              description: Standard deviation of the forecast at each step (the intervals' basis), coefficient unit.
+              items: {$ref: '#/components/schemas/NullableNumber'}
             interval_basis:
               type: object
               required: [structural_sd, point_se_rms, replicates, block]
