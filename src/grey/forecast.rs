@@ -17,7 +17,7 @@ use super::auto::{self, Choice};
 use super::baseline::{self, Baseline};
 use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target};
 use super::interval::{self, Crossing, IntervalParams, Intervals};
-use super::models::{Concrete, predict};
+use super::models::{Concrete, classic_prediction, improved_prediction, predict};
 use super::signal::{SignalAccuracy, against_signal, grade_label};
 use super::{
     Accuracy, Gm11, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
@@ -460,7 +460,50 @@ pub fn forecast(
             (choice.chosen, Some(choice))
         }
     };
-    let whole = predict(chosen, series, req.horizon, p)?;
+    // The whole-series model, fitted once: its prediction and what the
+    // report says of it. The improved model's smoothed target serves its
+    // diagnostics and the smoothed validation alike.
+    let target = (chosen == Concrete::Improved)
+        .then(|| smoothed_target(series, p))
+        .transpose()?;
+    let (whole, a, b, positivity_shift, improved) = match chosen {
+        Concrete::Classic => {
+            let c = self::positivity_shift(series);
+            let shifted: Vec<f64> = series.iter().map(|v| v + c).collect();
+            let gm = Gm11::fit(&shifted)?;
+            let prediction = classic_prediction(&gm, c, req.horizon)?;
+            (prediction, Some(gm.a), Some(gm.b), c, None)
+        }
+        Concrete::Improved => {
+            let fit = fit_improved(series, p, req.horizon)?;
+            let target = target.as_deref().unwrap_or_default();
+            let fit_vs_smoothed = FitAccuracy::of(
+                target.get(fit.fitted_from..).unwrap_or_default(),
+                fit.fitted.get(fit.fitted_from..).unwrap_or_default(),
+            )?;
+            (
+                improved_prediction(&fit),
+                Some(fit.model.gm.a),
+                Some(fit.model.gm.b),
+                0.0,
+                Some(ImprovedDiagnostics {
+                    shift_constant: fit.processed.shift(),
+                    window: fit.window,
+                    residual: fit.model.correction.clone(),
+                    residual_skipped: fit.model.skipped.clone(),
+                    fit_vs_smoothed,
+                    processed: fit.processed,
+                }),
+            )
+        }
+        Concrete::Linear | Concrete::Mean | Concrete::Last => (
+            predict(chosen, series, req.horizon, p)?,
+            None,
+            None,
+            0.0,
+            None,
+        ),
+    };
     let uncertainty = interval::bootstrap(chosen, series, se, &whole, p, &req.intervals)?;
     let threshold = req
         .threshold
@@ -478,48 +521,17 @@ pub fn forecast(
         let mut raw = Validation::of(Against::Raw, test, part.forecast.clone())?
             .with_baselines(train, test_se);
         raw.intervals = Some(part_u.intervals);
-        let smoothed = if chosen == Concrete::Improved {
-            let target = smoothed_target(series, p)?;
-            Some(Validation::of(
-                Against::Smoothed,
-                target.get(n_train..).unwrap_or_default(),
-                part.forecast,
-            )?)
-        } else {
-            None
-        };
+        let smoothed = target
+            .as_deref()
+            .map(|target| {
+                Validation::of(
+                    Against::Smoothed,
+                    target.get(n_train..).unwrap_or_default(),
+                    part.forecast,
+                )
+            })
+            .transpose()?;
         (Some(raw), smoothed)
-    };
-
-    let (a, b, positivity_shift, improved) = match chosen {
-        Concrete::Classic => {
-            let c = self::positivity_shift(series);
-            let shifted: Vec<f64> = series.iter().map(|v| v + c).collect();
-            let gm = Gm11::fit(&shifted)?;
-            (Some(gm.a), Some(gm.b), c, None)
-        }
-        Concrete::Improved => {
-            let fit = fit_improved(series, p, req.horizon)?;
-            let target = smoothed_target(series, p)?;
-            let fit_vs_smoothed = FitAccuracy::of(
-                target.get(fit.fitted_from..).unwrap_or_default(),
-                fit.fitted.get(fit.fitted_from..).unwrap_or_default(),
-            )?;
-            (
-                Some(fit.model.gm.a),
-                Some(fit.model.gm.b),
-                0.0,
-                Some(ImprovedDiagnostics {
-                    shift_constant: fit.processed.shift(),
-                    window: fit.window,
-                    residual: fit.model.correction.clone(),
-                    residual_skipped: fit.model.skipped.clone(),
-                    fit_vs_smoothed,
-                    processed: fit.processed,
-                }),
-            )
-        }
-        Concrete::Linear | Concrete::Mean | Concrete::Last => (None, None, 0.0, None),
     };
 
     Ok(ForecastReport {

@@ -366,12 +366,7 @@ pub struct FirstCrossing {
 /// normal margins stand in, step by step.
 pub fn crossing(u: &Uncertainty, centre: &[f64], len: usize, threshold: f64) -> Crossing {
     let firsts: Vec<Option<usize>> = if u.paths.is_empty() {
-        // One path: the probability is the largest single-step one.
-        let p = centre
-            .iter()
-            .zip(&u.sd)
-            .map(|(c, s)| normal_exceed(*c, *s, threshold))
-            .fold(0.0, f64::max);
+        let p = exceed_probability(centre, &u.sd, threshold);
         let first = centre
             .iter()
             .zip(&u.sd)
@@ -410,6 +405,19 @@ pub fn crossing(u: &Uncertainty, centre: &[f64], len: usize, threshold: f64) -> 
             hi: quantile(0.9),
         },
     }
+}
+
+/// P(exceeding `threshold` at some step) from each step's normal margin:
+/// the largest single-step probability. The forecast's uncertainty is
+/// mostly its parameters and a persistent misfit, which move all steps
+/// together, so the steps cross nearly as one and the largest step's
+/// probability is the whole path's (a lower bound otherwise).
+pub fn exceed_probability(forecast: &[f64], sd: &[f64], threshold: f64) -> f64 {
+    forecast
+        .iter()
+        .zip(sd)
+        .map(|(f, s)| normal_exceed(*f, *s, threshold))
+        .fold(0.0, f64::max)
 }
 
 /// P(X > threshold) for X ~ N(mean, sd^2).

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::baseline::Baseline;
 use super::forecast::positivity_shift;
-use super::improved::{ImprovedParams, fit_improved};
+use super::improved::{ImprovedFit, ImprovedParams, fit_improved};
 use super::{Gm11, GreyError};
 
 /// A model that makes a forecast (`auto` resolves to one of these).
@@ -81,24 +81,35 @@ pub fn predict(
         Concrete::Classic => {
             let c = positivity_shift(x);
             let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
-            let gm = Gm11::fit(&shifted)?;
-            Ok(Prediction {
-                fitted: gm.fitted().into_iter().map(|v| v - c).collect(),
-                fitted_from: 0,
-                forecast: gm.forecast(horizon)?.into_iter().map(|v| v - c).collect(),
-            })
+            classic_prediction(&Gm11::fit(&shifted)?, c, horizon)
         }
-        Concrete::Improved => {
-            let fit = fit_improved(x, improved, horizon)?;
-            Ok(Prediction {
-                fitted: fit.fitted,
-                fitted_from: fit.fitted_from,
-                forecast: fit.forecast,
-            })
-        }
+        Concrete::Improved => Ok(improved_prediction(&fit_improved(x, improved, horizon)?)),
         Concrete::Linear => Ok(baseline(Baseline::Linear, x, horizon)),
         Concrete::Mean => Ok(baseline(Baseline::Mean, x, horizon)),
         Concrete::Last => Ok(baseline(Baseline::Last, x, horizon)),
+    }
+}
+
+/// The prediction of a GM(1,1) fitted to a series shifted by `shift`
+/// ([`positivity_shift`]), in the series' own values.
+pub fn classic_prediction(gm: &Gm11, shift: f64, horizon: usize) -> Result<Prediction, GreyError> {
+    Ok(Prediction {
+        fitted: gm.fitted().into_iter().map(|v| v - shift).collect(),
+        fitted_from: 0,
+        forecast: gm
+            .forecast(horizon)?
+            .into_iter()
+            .map(|v| v - shift)
+            .collect(),
+    })
+}
+
+/// The prediction of a fitted improved model.
+pub fn improved_prediction(fit: &ImprovedFit) -> Prediction {
+    Prediction {
+        fitted: fit.fitted.clone(),
+        fitted_from: fit.fitted_from,
+        forecast: fit.forecast.clone(),
     }
 }
 

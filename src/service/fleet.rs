@@ -7,6 +7,7 @@
 use std::cmp::Ordering;
 
 use crate::fit::{DEFAULT_TERM, Term};
+use crate::grey::interval::exceed_probability;
 use crate::grey::{DEFAULT_HORIZON, Model};
 use crate::storage::{FleetRow, Store};
 
@@ -84,26 +85,6 @@ impl Ranked {
             .then_with(|| b.risk.total_cmp(&a.risk))
             .then_with(|| a.row.serial.cmp(&b.row.serial))
     }
-}
-
-/// P(exceeding `threshold` at some step): the largest single-step normal
-/// probability. The forecast's uncertainty is mostly its parameters and a
-/// persistent misfit, which move all steps together, so the steps cross
-/// nearly as one and the largest step's probability is the whole path's
-/// (a lower bound otherwise).
-pub fn exceed_probability(path: &[f64], sd: &[f64], threshold: f64) -> f64 {
-    path.iter()
-        .zip(sd)
-        .map(|(f, s)| {
-            if *s > 0.0 {
-                0.5 * statrs::function::erf::erfc((threshold - f) / (s * std::f64::consts::SQRT_2))
-            } else if *f > threshold {
-                1.0
-            } else {
-                0.0
-            }
-        })
-        .fold(0.0, f64::max)
 }
 
 /// Ranks cached forecasts, riskiest first. Rows whose cached path is
