@@ -1574,12 +1574,12 @@ components:
       description: 'The unit of a coefficient: Q arcsec, N deg/sqrt(h), B deg/h, K deg/h/sqrt(h), R deg/h^2.'
     Model:
       type: string
-      description: 'classic: GM(1,1) (paper eqs. 1-9); improved: paper section 3.2; linear: least-squares line; mean: training mean; last: last value held; auto: the one of these with the smallest rolling-origin error (the simplest within one standard error).'
-      enum: [classic, improved, linear, mean, last, auto]
+      description: 'classic: GM(1,1) (paper eqs. 1-9); improved: paper section 3.2; linear: least-squares line; mean: training mean; last: last value held; shift: one change in level, the mean after it held; auto: the one of mean, linear, shift, classic and improved with the smallest Bayesian information criterion, chi2 from the points'' standard errors (the simplest on a tie).'
+      enum: [classic, improved, linear, mean, last, shift, auto]
       default: classic
     ChosenModel:
       type: string
-      enum: [classic, improved, linear, mean, last]
+      enum: [classic, improved, linear, mean, last, shift]
     CachedModel:
       type: string
       enum: [classic, improved]
@@ -2231,22 +2231,25 @@ components:
             model: {$ref: '#/components/schemas/Model'}
             chosen_model: {$ref: '#/components/schemas/ChosenModel'}
             auto:
-              description: 'model=auto only: every candidate''s rolling-origin mean absolute error (coefficient unit) on the training part.'
+              description: 'model=auto only: every candidate''s fit to the training part. criterion = chi2 / (dispersion block) + parameters ln(n / block), the smallest chosen; block = frame_s / step_s.'
               anyOf:
                 - type: 'null'
                 - type: object
-                  required: [chosen, scores, origins]
+                  required: [chosen, scores, dispersion, estimated_sd]
                   properties:
                     chosen: {$ref: '#/components/schemas/ChosenModel'}
                     scores:
                       type: array
                       items:
                         type: object
-                        required: [model, mae]
+                        required: [model, chi2, parameters, criterion]
                         properties:
                           model: {$ref: '#/components/schemas/ChosenModel'}
-                          mae: {type: [number, 'null']}
-                    origins: {type: array, items: {type: integer, minimum: 0}}
+                          chi2: {type: [number, 'null'], minimum: 0, description: 'Sum of squared standardised residuals (dimensionless); null when the model could not be fitted.'}
+                          parameters: {type: integer, minimum: 1}
+                          criterion: {type: [number, 'null']}
+                    dispersion: {type: number, minimum: 1, description: 'The best fit''s chi2 per degree of freedom, at least 1.'}
+                    estimated_sd: {type: [number, 'null'], minimum: 0, description: 'Per-point error estimated from first differences (coefficient unit) when the points have no standard errors.'}
             n: {type: integer, minimum: 4, description: History points (training part and holdout).}
             n_train: {type: integer, minimum: 4, description: Training points of the validation (n - holdout).}
             holdout: {type: integer, minimum: 0}

@@ -584,6 +584,7 @@ impl ForecastChart {
             "linear" => "least-squares line".to_string(),
             "mean" => "training mean".to_string(),
             "last" => "last value".to_string(),
+            "shift" => "level shift".to_string(),
             name => format!("{name} GM(1,1)"),
         };
         if shown.fitted {

@@ -18,8 +18,9 @@ pub struct ForecastArgs {
     /// Series: values, or values with standard errors (see `gyrocast forecast --help`).
     pub file: PathBuf,
     /// classic: GM(1,1), paper eqs. 1-9; improved: paper section 3.2;
-    /// linear; mean; auto: the one of these with the smallest
-    /// rolling-origin error.
+    /// linear; mean; last; shift: one change in level, the mean after it;
+    /// auto: the one of mean, linear, shift, classic and improved with the
+    /// smallest information criterion (the points' standard errors known).
     #[arg(long, default_value = "classic", value_parser = parse_model)]
     pub model: Model,
     /// Steps to forecast past the last value.

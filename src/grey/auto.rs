@@ -1,32 +1,55 @@
-//! `model=auto`: the model with the smallest rolling-origin forecast error.
+//! `model=auto`: the candidate the series' own fit supports best, by the
+//! Bayesian information criterion (Schwarz, Ann. Stat. 6, 1978) with each
+//! point's known standard error.
 //!
 //! A grey model earns its place only where it forecasts better than a
 //! naive one: on a flat history the training mean beats GM(1,1), on a
-//! steady drift the line does. Each candidate is fitted to the first t
-//! points for up to [`ORIGINS`] origins t spread over the second half of
-//! the series and forecasts the next min(horizon, n - t) points; its score
-//! is the mean absolute error over them (Tashman, Int. J. Forecast. 16,
-//! 2000). The simplest candidate whose errors are within one standard
-//! error of the best one's is chosen (simplest first: mean, last value,
-//! line, classic, improved). A candidate that cannot be fitted at some
-//! origin (too few points for its window, say) is not chosen.
+//! steady drift the line does, after a step the mean since the step does.
+//! For each candidate m of [`Concrete::CANDIDATES`], fitted to the n
+//! points x_i with standard errors s_i:
+//!
+//! - chi2_m = sum ((x_i - fit_i) / s_i)^2, over the points the model
+//!   fitted, scaled to n;
+//! - dispersion phi = max(1, min_m chi2_m / (n - k_m)): variance beyond
+//!   the standard errors (structure no candidate describes, or errors
+//!   understated) inflates every chi2 alike, so the best fit's excess is
+//!   divided out;
+//! - overlapping frames (`block` = frame_s / step_s > 1) have correlated
+//!   errors, worth about n / block independent points: chi2 is divided by
+//!   `block` and n_eff = n / block;
+//! - criterion_m = chi2_m / (phi block) + p_m ln(n_eff), the smallest
+//!   wins; a tie goes to the simpler model.
+//!
+//! p_m counts the fitted parameters of [`Concrete::parameters`], except
+//! that a level shift's location, the best of n, is charged as two (as
+//! one, flat histories picked spurious shifts). Without standard errors, s
+//! is one robust estimate from the first differences, 1.4826 MAD(dx) /
+//! sqrt(2), which a trend or a single step hardly moves.
+//!
+//! Why not rolling-origin validation: with per-point errors of about 11 %
+//! (per-frame N of a laser gyro in 20 s frames), the errors of a few
+//! held-out forecasts against noisy values are themselves mostly noise,
+//! and on simulated flat, drifting and stepped histories they picked the
+//! wrong model in 5-17 of 40 cases, 1.3 to 1.9 times the error of the best
+//! naive baseline. The in-sample chi2 with known errors uses every point.
 
 use serde::Serialize;
 
+use super::GreyError;
 use super::improved::ImprovedParams;
 use super::models::{Concrete, predict};
-use super::{GreyError, MIN_POINTS};
 
-/// Most forecast origins scored per candidate.
-pub const ORIGINS: usize = 10;
-
-/// One candidate's rolling-origin score.
+/// One candidate's score.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Score {
     pub model: Concrete,
-    /// Mean absolute error over the origins' forecasts (the series'
-    /// unit); `None` when the model could not be fitted at every origin.
-    pub mae: Option<f64>,
+    /// Sum of squared standardised residuals, scaled to all n points;
+    /// `None` when the model could not be fitted.
+    pub chi2: Option<f64>,
+    /// Parameters charged by the criterion.
+    pub parameters: usize,
+    /// chi2 / (dispersion block) + parameters ln(n / block); smallest wins.
+    pub criterion: Option<f64>,
 }
 
 /// The chosen model and every candidate's score.
@@ -34,93 +57,134 @@ pub struct Score {
 pub struct Choice {
     pub chosen: Concrete,
     pub scores: Vec<Score>,
-    /// The training lengths the candidates were scored from.
-    pub origins: Vec<usize>,
+    /// phi: the best fit's chi2 per degree of freedom, at least 1.
+    pub dispersion: f64,
+    /// The per-point error estimated from the data (series unit), when
+    /// no standard errors were given.
+    pub estimated_sd: Option<f64>,
 }
 
-/// Chooses among [`Concrete::ALL`] for forecasting `x` `horizon` steps.
-pub fn choose(x: &[f64], horizon: usize, improved: &ImprovedParams) -> Result<Choice, GreyError> {
+/// Chooses among [`Concrete::CANDIDATES`] for forecasting `x`, whose points
+/// have standard errors `se` when known, from frames overlapping `block`
+/// to one.
+pub fn choose(
+    x: &[f64],
+    se: Option<&[f64]>,
+    block: usize,
+    improved: &ImprovedParams,
+) -> Result<Choice, GreyError> {
     let n = x.len();
-    let first = (n / 2).max(MIN_POINTS);
-    if first >= n {
-        return Err(GreyError::TooFewPoints {
-            parameter: "series",
-            min: 2 * MIN_POINTS,
-            got: n,
+    if let Some(se) = se
+        && se.len() != n
+    {
+        return Err(GreyError::LengthMismatch {
+            parameter: "std_error",
+            left: se.len(),
+            right: n,
         });
     }
-    let span = n - first;
-    let count = span.min(ORIGINS);
-    let origins: Vec<usize> = (0..count).map(|i| first + i * span / count).collect();
-    let horizon = horizon.max(1);
-    // Per candidate, the mean absolute error at each origin.
-    let per_origin: Vec<Option<Vec<f64>>> = Concrete::ALL
+    let floor = 1e-9 * (x.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
+    let estimated_sd = match se {
+        Some(se) if se.iter().any(|s| *s > 0.0) => None,
+        _ => Some(difference_sd(x)),
+    };
+    let sigma = |i: usize| -> f64 {
+        let s = match (estimated_sd, se) {
+            (Some(s), _) => s,
+            (None, Some(se)) => se[i],
+            (None, None) => unreachable!("an estimate exists without standard errors"),
+        };
+        s.max(floor).max(f64::MIN_POSITIVE)
+    };
+    let chi2: Vec<Option<f64>> = Concrete::CANDIDATES
         .iter()
         .map(|&model| {
-            origins
-                .iter()
-                .map(|&t| {
-                    let h = horizon.min(n - t);
-                    let p = predict(model, &x[..t], h, improved).ok()?;
-                    let e = x[t..t + h]
-                        .iter()
-                        .zip(&p.forecast)
-                        .map(|(a, f)| (a - f).abs())
-                        .sum::<f64>()
-                        / h as f64;
-                    e.is_finite().then_some(e)
-                })
-                .collect()
+            let p = predict(model, x, 1, improved).ok()?;
+            let from = p.fitted_from.min(n);
+            let m = n - from;
+            if m == 0 {
+                return None;
+            }
+            let sum: f64 = (from..n)
+                .map(|i| ((x[i] - p.fitted[i]) / sigma(i)).powi(2))
+                .sum();
+            let c = sum * n as f64 / m as f64;
+            c.is_finite().then_some(c)
         })
         .collect();
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let scores: Vec<Score> = Concrete::ALL
+    let dispersion = Concrete::CANDIDATES
         .iter()
-        .zip(&per_origin)
-        .map(|(&model, e)| Score {
-            model,
-            mae: e.as_deref().map(mean),
+        .zip(&chi2)
+        .filter_map(|(m, c)| {
+            let dof = n.checked_sub(m.parameters()).filter(|d| *d > 0)?;
+            c.map(|c| c / dof as f64)
         })
-        .collect();
-    let best = per_origin
-        .iter()
-        .enumerate()
-        .filter_map(|(i, e)| e.as_deref().map(|e| (i, mean(e))))
-        .min_by(|a, b| a.1.total_cmp(&b.1));
-    let chosen = match best {
-        None => Concrete::Mean,
-        Some((b, _)) => {
-            let best_errors = per_origin[b].as_deref().unwrap_or_default();
-            // The simplest candidate within one standard error of the best
-            // (the one-standard-error rule: Breiman et al., Classification
-            // and Regression Trees, 1984, section 3.4.3): the scores are
-            // noisy, and a needlessly flexible model extrapolates its
-            // noise.
-            Concrete::ALL
-                .iter()
-                .zip(&per_origin)
-                .find(|(_, e)| e.as_deref().is_some_and(|e| within_one_se(e, best_errors)))
-                .map_or(Concrete::ALL[b], |(m, _)| *m)
-        }
+        .fold(f64::INFINITY, f64::min);
+    let dispersion = if dispersion.is_finite() {
+        dispersion.max(1.0)
+    } else {
+        1.0
     };
+    let block = block.max(1) as f64;
+    let log_n = (n as f64 / block).max(1.0).ln();
+    let scores: Vec<Score> = Concrete::CANDIDATES
+        .iter()
+        .zip(&chi2)
+        .map(|(&model, &chi2)| {
+            let parameters = charged_parameters(model);
+            Score {
+                model,
+                chi2,
+                parameters,
+                criterion: chi2.map(|c| c / (dispersion * block) + parameters as f64 * log_n),
+            }
+        })
+        .collect();
+    // Strictly smaller only: candidates run simplest first.
+    let chosen = scores
+        .iter()
+        .filter_map(|s| s.criterion.map(|c| (s.model, c)))
+        .fold(None, |best: Option<(Concrete, f64)>, (m, c)| match best {
+            Some((_, b)) if b <= c => best,
+            _ => Some((m, c)),
+        })
+        .map_or(Concrete::Mean, |(m, _)| m);
     Ok(Choice {
         chosen,
         scores,
-        origins,
+        dispersion,
+        estimated_sd,
     })
 }
 
-/// Whether the paired differences `e - best` have a mean no larger than
-/// their standard error.
-fn within_one_se(e: &[f64], best: &[f64]) -> bool {
-    let d: Vec<f64> = e.iter().zip(best).map(|(a, b)| a - b).collect();
-    let k = d.len() as f64;
-    let m = d.iter().sum::<f64>() / k;
-    if d.len() < 2 {
-        return m <= 0.0;
+fn charged_parameters(model: Concrete) -> usize {
+    match model {
+        Concrete::Shift => model.parameters() + 1,
+        _ => model.parameters(),
     }
-    let var = d.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (k - 1.0);
-    m <= (var / k).sqrt()
+}
+
+/// The per-point noise of `x` from its first differences: 1.4826 times
+/// their median absolute deviation, over sqrt(2). 0 for fewer than 3
+/// points.
+fn difference_sd(x: &[f64]) -> f64 {
+    if x.len() < 3 {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let med = median(&mut d);
+    let mut dev: Vec<f64> = d.iter().map(|v| (v - med).abs()).collect();
+    1.4826 * median(&mut dev) / std::f64::consts::SQRT_2
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 #[cfg(test)]
@@ -130,28 +194,92 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};
 
+    const SD: f64 = 0.1;
+
     fn noisy(f: impl Fn(usize) -> f64, n: usize, seed: u64) -> Vec<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let noise = Normal::new(0.0, 0.1).unwrap();
+        let noise = Normal::new(0.0, SD).unwrap();
         (0..n).map(|i| f(i) + noise.sample(&mut rng)).collect()
     }
 
-    #[test]
-    fn a_steep_line_is_not_forecast_by_the_mean() {
-        let x = noisy(|i| 1.0 + 0.05 * i as f64, 80, 1);
-        let c = choose(&x, 20, &ImprovedParams::default()).unwrap();
-        assert_ne!(c.chosen, Concrete::Mean, "{c:?}");
-        assert_eq!(c.origins.len(), ORIGINS);
+    fn picks(f: impl Fn(usize) -> f64 + Copy, with_se: bool) -> Vec<Concrete> {
+        (0..40)
+            .map(|seed| {
+                let x = noisy(f, 60, seed);
+                let se = vec![SD; x.len()];
+                let se = with_se.then_some(se.as_slice());
+                choose(&x, se, 1, &ImprovedParams::default())
+                    .unwrap()
+                    .chosen
+            })
+            .collect()
+    }
+
+    fn count(p: &[Concrete], m: Concrete) -> usize {
+        p.iter().filter(|c| **c == m).count()
     }
 
     #[test]
-    fn a_flat_series_is_forecast_by_a_flat_model() {
-        let mut mean_wins = 0;
-        for seed in 0..20 {
-            let x = noisy(|_| 5.0, 80, seed);
-            let c = choose(&x, 20, &ImprovedParams::default()).unwrap();
-            mean_wins += (c.chosen == Concrete::Mean) as usize;
+    fn a_flat_series_is_forecast_by_its_mean() {
+        for with_se in [true, false] {
+            let p = picks(|_| 5.0, with_se);
+            // BIC's chance of adding a spurious parameter at n = 60 is
+            // about 4 %.
+            assert!(count(&p, Concrete::Mean) >= 35, "with_se {with_se}: {p:?}");
         }
-        assert!(mean_wins >= 15, "mean chosen {mean_wins} of 20");
+    }
+
+    #[test]
+    fn a_drift_of_four_standard_errors_is_forecast_by_a_trend() {
+        // 0.2 over 60 points: the slope is about 4.5 of its standard
+        // errors, 0.1 sqrt(12 / 60^3).
+        let p = picks(|i| 5.0 + 0.2 * i as f64 / 60.0, true);
+        let trends = count(&p, Concrete::Linear) + count(&p, Concrete::Classic);
+        assert!(trends >= 36, "{p:?}");
+    }
+
+    #[test]
+    fn a_step_is_forecast_by_the_level_after_it() {
+        for with_se in [true, false] {
+            let p = picks(|i| if i < 40 { 5.0 } else { 5.3 }, with_se);
+            assert!(count(&p, Concrete::Shift) >= 36, "with_se {with_se}: {p:?}");
+        }
+    }
+
+    #[test]
+    fn overlapping_frames_need_more_evidence() {
+        // The same weak drift, twice as long a block: fewer trend picks.
+        let f = |i: usize| 5.0 + 0.25 * i as f64 / 60.0;
+        let trend_picks = |block| {
+            (0..40)
+                .filter(|&seed| {
+                    let x = noisy(f, 60, seed);
+                    let c = choose(&x, Some(&[SD; 60]), block, &ImprovedParams::default());
+                    c.unwrap().chosen != Concrete::Mean
+                })
+                .count()
+        };
+        assert!(trend_picks(4) < trend_picks(1));
+    }
+
+    #[test]
+    fn the_difference_estimate_ignores_a_trend_and_a_step() {
+        let x = noisy(
+            |i| i as f64 * 0.01 + if i > 300 { 2.0 } else { 0.0 },
+            600,
+            9,
+        );
+        let s = difference_sd(&x);
+        assert!((s / SD - 1.0).abs() < 0.1, "{s}");
+    }
+
+    #[test]
+    fn a_noiseless_series_gets_its_own_shape() {
+        let line: Vec<f64> = (0..30).map(|i| 1.0 + 0.1 * i as f64).collect();
+        let c = choose(&line, None, 1, &ImprovedParams::default()).unwrap();
+        assert_eq!(c.chosen, Concrete::Linear, "{c:?}");
+        let flat = vec![2.0; 30];
+        let c = choose(&flat, None, 1, &ImprovedParams::default()).unwrap();
+        assert_eq!(c.chosen, Concrete::Mean, "{c:?}");
     }
 }

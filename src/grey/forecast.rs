@@ -1,5 +1,6 @@
 //! One-call API: [`forecast()`] fits a model (classic or improved GM(1,1),
-//! the line, the mean, or the best of them by rolling origin) to the whole
+//! the line, the mean, a level shift, or the best of them by a noise-aware
+//! information criterion) to the whole
 //! series and forecasts `horizon` values past its end with prediction
 //! intervals ([`super::interval`]) and, given a threshold, the probability
 //! of crossing it. Accuracy (eqs. 10-15, Table 2) is measured in sample
@@ -46,7 +47,9 @@ pub enum Model {
     Mean,
     /// The last value, held.
     Last,
-    /// The one of the others with the smallest rolling-origin error
+    /// One change in level, the mean after it held ([`super::shift`]).
+    Shift,
+    /// The candidate the series' own fit supports best
     /// ([`super::auto`]).
     Auto,
 }
@@ -60,6 +63,7 @@ impl Model {
             Model::Linear => Some(Concrete::Linear),
             Model::Mean => Some(Concrete::Mean),
             Model::Last => Some(Concrete::Last),
+            Model::Shift => Some(Concrete::Shift),
             Model::Auto => None,
         }
     }
@@ -73,6 +77,7 @@ impl From<Concrete> for Model {
             Concrete::Linear => Model::Linear,
             Concrete::Mean => Model::Mean,
             Concrete::Last => Model::Last,
+            Concrete::Shift => Model::Shift,
         }
     }
 }
@@ -86,11 +91,12 @@ impl FromStr for Model {
             "linear" => Ok(Self::Linear),
             "mean" => Ok(Self::Mean),
             "last" => Ok(Self::Last),
+            "shift" => Ok(Self::Shift),
             "auto" => Ok(Self::Auto),
             other => Err(GreyError::InvalidParameter {
                 parameter: "model",
                 reason: format!(
-                    "expected \"classic\", \"improved\", \"linear\", \"mean\", \"last\" or \"auto\", got {other:?}"
+                    "expected \"classic\", \"improved\", \"linear\", \"mean\", \"last\", \"shift\" or \"auto\", got {other:?}"
                 ),
             }),
         }
@@ -309,8 +315,7 @@ pub struct ForecastReport {
     pub model: Model,
     /// The model that made the forecast (differs from `model` for `auto`).
     pub chosen_model: Concrete,
-    /// `auto` only: every candidate's rolling-origin score on the training
-    /// part.
+    /// `auto` only: every candidate's score on the training part.
     pub auto: Option<Choice>,
     /// Series length (training part and holdout).
     pub n: usize,
@@ -456,7 +461,8 @@ pub fn forecast(
     let (chosen, auto) = match req.model.concrete() {
         Some(c) => (c, None),
         None => {
-            let choice = auto::choose(train, req.horizon, p)?;
+            let se_train = se.map(|s| &s[..n_train]);
+            let choice = auto::choose(train, se_train, req.intervals.block, p)?;
             (choice.chosen, Some(choice))
         }
     };
@@ -496,7 +502,7 @@ pub fn forecast(
                 }),
             )
         }
-        Concrete::Linear | Concrete::Mean | Concrete::Last => (
+        Concrete::Linear | Concrete::Mean | Concrete::Last | Concrete::Shift => (
             predict(chosen, series, req.horizon, p)?,
             None,
             None,

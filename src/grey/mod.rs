@@ -13,8 +13,9 @@
 //! - [`rolling`]: the rolling ("metabolic") GM of section 3.2 step 3.
 //! - [`improved`]: the whole improved pipeline of section 3.2.
 //! - [`baseline`]: the naive forecasts (mean, last value, line) and MAE.
+//! - [`shift`]: the level-shift model (one change point).
 //! - [`models`]: every forecasting model behind one call.
-//! - [`auto`]: the rolling-origin choice of `model=auto`.
+//! - [`auto`]: the choice of `model=auto` by a noise-aware criterion.
 //! - [`interval`]: bootstrap prediction intervals and threshold crossing.
 //! - [`signal`]: C, P and grade against the signal (errors in variables).
 //! - [`mod@forecast`]: the one-call API, [`forecast()`], and its report.
@@ -31,6 +32,7 @@ pub mod models;
 pub mod preprocess;
 pub mod residual;
 pub mod rolling;
+pub mod shift;
 pub mod signal;
 
 pub use accuracy::{Accuracy, grade_from_c, grade_from_p, posterior_check};

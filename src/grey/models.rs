@@ -1,8 +1,9 @@
 //! The forecasting models behind one call, [`predict`]: the classic GM(1,1)
-//! (eqs. 1-9), the improved model of section 3.2, and the least-squares
-//! line, training mean and last value of [`super::baseline`]. The bootstrap of
-//! [`super::interval`] and the rolling-origin choice of [`super::auto`]
-//! refit a model through it many times.
+//! (eqs. 1-9), the improved model of section 3.2, the level shift of
+//! [`super::shift`], and the least-squares line, training mean and last
+//! value of [`super::baseline`]. The bootstrap of [`super::interval`]
+//! refits a model through it many times; [`super::auto`] scores each
+//! candidate's fit through it.
 
 use std::fmt;
 
@@ -11,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::baseline::Baseline;
 use super::forecast::positivity_shift;
 use super::improved::{ImprovedFit, ImprovedParams, fit_improved};
+use super::shift::{LevelShift, MIN_SEGMENT};
 use super::{Gm11, GreyError};
 
 /// A model that makes a forecast (`auto` resolves to one of these).
@@ -23,24 +25,30 @@ pub enum Concrete {
     Mean,
     /// The last value, held.
     Last,
+    /// One change in level; the mean after it, held.
+    Shift,
 }
 
 impl Concrete {
-    /// Every model, simplest first (the order [`super::auto`] prefers).
-    pub const ALL: [Concrete; 5] = [
+    /// The candidates of [`super::auto`], simplest first (the order it
+    /// prefers on a tie). The last value is not one: it has no in-sample
+    /// fit to score, and it forecasts with a whole point's noise.
+    pub const CANDIDATES: [Concrete; 5] = [
         Concrete::Mean,
-        Concrete::Last,
         Concrete::Linear,
+        Concrete::Shift,
         Concrete::Classic,
         Concrete::Improved,
     ];
 
     /// Parameters the model fits to the series (for the residuals'
-    /// degrees of freedom).
+    /// degrees of freedom): GM(1,1) also matches its first point exactly,
+    /// a level shift also chooses where it happens.
     pub fn parameters(self) -> usize {
         match self {
             Concrete::Mean | Concrete::Last => 1,
-            _ => 2,
+            Concrete::Linear => 2,
+            Concrete::Classic | Concrete::Improved | Concrete::Shift => 3,
         }
     }
 }
@@ -53,6 +61,7 @@ impl fmt::Display for Concrete {
             Concrete::Linear => "linear",
             Concrete::Mean => "mean",
             Concrete::Last => "last",
+            Concrete::Shift => "shift",
         })
     }
 }
@@ -87,6 +96,18 @@ pub fn predict(
         Concrete::Linear => Ok(baseline(Baseline::Linear, x, horizon)),
         Concrete::Mean => Ok(baseline(Baseline::Mean, x, horizon)),
         Concrete::Last => Ok(baseline(Baseline::Last, x, horizon)),
+        Concrete::Shift => {
+            let s = LevelShift::fit(x).ok_or(GreyError::TooFewPoints {
+                parameter: "series",
+                min: 2 * MIN_SEGMENT,
+                got: x.len(),
+            })?;
+            Ok(Prediction {
+                fitted: s.fitted(x.len()),
+                fitted_from: 0,
+                forecast: vec![s.after; horizon],
+            })
+        }
     }
 }
 

@@ -190,7 +190,7 @@ async function gyroPage(serial) {
         charts.append(box);
         continue;
       }
-      // The model with the smallest rolling-origin error, with its 80 %
+      // The model the history supports best (auto), with its 80 %
       // interval, and the fleet table's threshold line when it is about c.
       const q = new URLSearchParams({ axis: a.axis, coef: c, model: "auto", horizon: "30" });
       if (fleetState.threshold !== "" && fleetState.coef === c) q.set("threshold", fleetState.threshold);
