@@ -2123,9 +2123,10 @@ components:
     Validation:
       type: object
       description: Out-of-sample accuracy over the held-out points, predicted by the model fitted to the training part alone.
-      required: [against, c_ratio, p_small_error, grade, grade_label, grade_p, mape, s1, s2, actual, predicted, intervals, mae, baselines, skill, signal]
+      required: [against, c_ratio, p_small_error, grade, grade_label, grade_p, mape, s1, s2, actual, graded_points, predicted, intervals, mae, baselines, skill, signal]
       properties:
         against: {type: string, enum: [raw, smoothed]}
+        graded_points: {type: integer, minimum: 1, description: 'Held-out points C, P and the grades were computed from: every interval_basis.block-th (overlapping frames share noise, which would flatter them); mae and the baselines use all.'}
         c_ratio: {$ref: '#/components/schemas/NullableNumber'}
         p_small_error: {type: number, minimum: 0, maximum: 1}
         grade: {$ref: '#/components/schemas/Grade'}
@@ -2276,7 +2277,7 @@ components:
                 structural_sd: {type: number, minimum: 0, description: 'Standard deviation of the model''s structural misfit, coefficient unit.'}
                 point_se_rms: {type: [number, 'null'], description: 'RMS standard error of the points, coefficient unit; null when none were given (the intervals are then those of a future measured value).'}
                 replicates: {type: integer, minimum: 0, description: Bootstrap replicates that refitted.}
-                block: {type: integer, minimum: 1, description: Length of the resampled residual blocks, points.}
+                block: {type: integer, minimum: 1, description: 'Points per frame length, ceil(frame_s / step_s) of the history''s runs (1 without overlap): the length of the resampled residual blocks, the thinning of C and P, and the divisor of auto''s chi2.'}
             threshold:
               description: Given `threshold`, the probability of exceeding it within the horizon and the first crossing (median over the bootstrap paths and its 10-90 % quantiles; indices count history points, the first forecast step being index n; null where that quantile has not crossed).
               anyOf:

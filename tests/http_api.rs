@@ -643,6 +643,44 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn overlapping_frames_are_graded_a_frame_apart() {
+    // 20 s frames every 5 s share samples with three neighbours: the
+    // forecast resamples blocks of 4 and grades every 4th held-out point.
+    let app = common::spawn_app().await;
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
+    let resp = app
+        .client
+        .post(app.url("/v1/gyros/GYRO-A/reanalyze?step_s=5"))
+        .send()
+        .await
+        .unwrap();
+    let (status, _, re) = answer(resp, "POST", "/v1/gyros/{serial}/reanalyze").await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{re}");
+    wait_ok(&app, re["jobs"][0]["id"].as_i64().unwrap()).await;
+    let series = history_values(&history(&app, "GYRO-A", "x", "N").await);
+    assert!(series.len() >= 40, "{} frames", series.len());
+    let holdout = 16;
+    let fc = get_ok(
+        &app,
+        "/v1/gyros/{serial}/forecast",
+        &format!("/v1/gyros/GYRO-A/forecast?axis=x&coef=N&model=classic&holdout={holdout}"),
+    )
+    .await;
+    assert_eq!(fc["interval_basis"]["block"], 4, "{}", fc["interval_basis"]);
+    let v = &fc["validation"];
+    assert_eq!(v["graded_points"], 4);
+    assert_eq!(v["actual"].as_array().unwrap().len(), holdout);
+    let every_4th = |v: &Value| f64s(v).into_iter().step_by(4).collect::<Vec<f64>>();
+    let (actual, predicted) = (every_4th(&v["actual"]), every_4th(&v["predicted"]));
+    let errors: Vec<f64> = actual.iter().zip(&predicted).map(|(x, p)| x - p).collect();
+    let c = pop_std(&errors) / pop_std(&actual);
+    let got = v["c_ratio"].as_f64().unwrap();
+    assert!(close(got, c, 1e-9), "C {got} vs {c} from every 4th point");
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn improved_forecast_grade_follows_its_c_ratio() {
     // The validation grade follows its C (Table 2).
     let app = common::spawn_app().await;

@@ -143,8 +143,22 @@ pub struct FitAccuracy {
     pub mape: Option<f64>,
 }
 
+/// Every `block`-th value of `v` from the first, or all of them when that
+/// would leave fewer than [`MIN_POINTS`]. Overlapping frames (`block` =
+/// frame_s / step_s) share samples, so neighbours' errors are correlated;
+/// C and P of correlated points are flattered (a smooth fit follows the
+/// shared noise), of points a whole frame apart they are not.
+fn thin(v: &[f64], block: usize) -> Vec<f64> {
+    let block = block.max(1);
+    if v.len().div_ceil(block) < MIN_POINTS {
+        return v.to_vec();
+    }
+    v.iter().step_by(block).copied().collect()
+}
+
 impl FitAccuracy {
-    fn of(actual: &[f64], fitted: &[f64]) -> Result<Self, GreyError> {
+    fn of(actual: &[f64], fitted: &[f64], block: usize) -> Result<Self, GreyError> {
+        let (actual, fitted) = (&thin(actual, block), &thin(fitted, block));
         let all = posterior_check(actual, fitted)?;
         let rest = posterior_check(
             actual.get(1..).unwrap_or_default(),
@@ -205,6 +219,10 @@ pub struct Validation {
     pub s1: f64,
     pub s2: f64,
     pub actual: Vec<f64>,
+    /// Held-out points C, P and the grades were computed from: every
+    /// `interval_basis.block`-th, so that overlapping frames' shared noise
+    /// does not flatter them.
+    pub graded_points: usize,
     /// The K-step forecast of the holdout from the training part.
     pub predicted: Vec<f64>,
     /// Intervals of `predicted` (the training part's bootstrap).
@@ -223,7 +241,14 @@ pub struct Validation {
 }
 
 impl Validation {
-    fn of(against: Against, actual: &[f64], predicted: Vec<f64>) -> Result<Self, GreyError> {
+    /// C, P and the grades come from every `block`-th point ([`thin`]);
+    /// the errors and the baselines from all.
+    fn of(
+        against: Against,
+        actual: &[f64],
+        predicted: Vec<f64>,
+        block: usize,
+    ) -> Result<Self, GreyError> {
         let Accuracy {
             s1,
             s2,
@@ -232,7 +257,7 @@ impl Validation {
             grade,
             grade_p,
             mape,
-        } = posterior_check(actual, &predicted)?;
+        } = posterior_check(&thin(actual, block), &thin(&predicted, block))?;
         Ok(Self {
             against,
             c_ratio,
@@ -244,6 +269,7 @@ impl Validation {
             s1,
             s2,
             actual: actual.to_vec(),
+            graded_points: thin(actual, block).len(),
             mae: baseline::mae(actual, &predicted),
             predicted,
             intervals: None,
@@ -255,7 +281,7 @@ impl Validation {
 
     /// Adds the baselines from `train`, the skill and, given the held-out
     /// points' standard errors, the accuracy against the signal.
-    fn with_baselines(mut self, train: &[f64], se: Option<&[f64]>) -> Self {
+    fn with_baselines(mut self, train: &[f64], se: Option<&[f64]>, block: usize) -> Self {
         let k = self.actual.len();
         let error = |b: Baseline| BaselineError {
             mae: baseline::mae(&self.actual, &b.forecast(train, k)),
@@ -271,7 +297,13 @@ impl Validation {
             .fold(f64::INFINITY, f64::min);
         self.skill = (best > 0.0 && best.is_finite()).then(|| 1.0 - self.mae / best);
         self.baselines = Some(baselines);
-        self.signal = se.map(|se| against_signal(&self.actual, &self.predicted, se));
+        self.signal = se.map(|se| {
+            against_signal(
+                &thin(&self.actual, block),
+                &thin(&self.predicted, block),
+                &thin(se, block),
+            )
+        });
         self
     }
 }
@@ -486,6 +518,7 @@ pub fn forecast(
             let fit_vs_smoothed = FitAccuracy::of(
                 target.get(fit.fitted_from..).unwrap_or_default(),
                 fit.fitted.get(fit.fitted_from..).unwrap_or_default(),
+                req.intervals.block,
             )?;
             (
                 improved_prediction(&fit),
@@ -515,7 +548,8 @@ pub fn forecast(
         .threshold
         .map(|t| interval::crossing(&uncertainty, &whole.forecast, series.len(), t));
     let from = whole.fitted_from;
-    let accuracy = FitAccuracy::of(&series[from..], &whole.fitted[from..])?;
+    let block = req.intervals.block;
+    let accuracy = FitAccuracy::of(&series[from..], &whole.fitted[from..], block)?;
 
     let (validation, validation_smoothed) = if test.is_empty() {
         (None, None)
@@ -524,8 +558,8 @@ pub fn forecast(
         let train_se = se.map(|s| &s[..n_train]);
         let test_se = se.map(|s| &s[n_train..]);
         let part_u = interval::bootstrap(chosen, train, train_se, &part, p, &req.intervals)?;
-        let mut raw = Validation::of(Against::Raw, test, part.forecast.clone())?
-            .with_baselines(train, test_se);
+        let mut raw = Validation::of(Against::Raw, test, part.forecast.clone(), block)?
+            .with_baselines(train, test_se, block);
         raw.intervals = Some(part_u.intervals);
         let smoothed = target
             .as_deref()
@@ -534,6 +568,7 @@ pub fn forecast(
                     Against::Smoothed,
                     target.get(n_train..).unwrap_or_default(),
                     part.forecast,
+                    block,
                 )
             })
             .transpose()?;

@@ -132,6 +132,10 @@ pub async fn forecast(
         horizon: q.horizon,
         holdout: q.holdout,
         threshold: q.threshold,
+        intervals: IntervalParams {
+            block: overlap_block(&points),
+            ..IntervalParams::default()
+        },
         ..ForecastRequest::default()
     };
     let report = tokio::task::spawn_blocking(move || {
@@ -163,6 +167,23 @@ fn frame_spacing_us(points: &[FramePoint]) -> Option<i64> {
     Some(*steps.select_nth_unstable(mid).1)
 }
 
+/// Points per frame length: ceil(frame_s / step) for the run whose frames
+/// overlap most, the step being the median spacing of a run's frames; 1
+/// when no frames overlap. Neighbours within it share samples, so their
+/// errors are correlated (the forecast's bootstrap resamples blocks this
+/// long and grades every this-many-th point).
+pub fn overlap_block(points: &[FramePoint]) -> usize {
+    let mut block = 1;
+    for run in points.chunk_by(|a, b| a.run_id == b.run_id) {
+        if let Some(step) = frame_spacing_us(run) {
+            let frame = run[0].frame_us.max(0) as u64;
+            let per_frame = frame.div_ceil(step as u64).min(u32::MAX as u64) as usize;
+            block = block.max(per_frame);
+        }
+    }
+    block
+}
+
 /// Forecasts of one history with both models, for the cache. A history
 /// the grey model cannot take (fewer than 4 points, non-finite) gives none.
 pub fn forecasts_for(
@@ -188,6 +209,7 @@ pub fn forecasts_for(
                 holdout: 0,
                 intervals: IntervalParams {
                     replicates: CACHED_REPLICATES,
+                    block: overlap_block(points),
                     ..IntervalParams::default()
                 },
                 ..ForecastRequest::default()
@@ -241,7 +263,27 @@ mod tests {
             frame: 0,
             method_version: crate::analysis::method::METHOD_VERSION,
             std_error: None,
+            frame_us: 20_000_000,
         }
+    }
+
+    #[test]
+    fn the_block_is_the_frame_over_the_step_of_the_most_overlapping_run() {
+        let run = |id: i64, step_s: i64, frame_s: i64| {
+            (0..6).map(move |i| FramePoint {
+                run_id: id,
+                frame_us: frame_s * 1_000_000,
+                ..point(id * 1_000_000_000 + i * step_s * 1_000_000, 1.0)
+            })
+        };
+        let disjoint: Vec<FramePoint> = run(1, 20, 20).collect();
+        assert_eq!(overlap_block(&disjoint), 1);
+        let mixed: Vec<FramePoint> = run(1, 20, 20).chain(run(2, 5, 20)).collect();
+        assert_eq!(overlap_block(&mixed), 4);
+        // 20 s frames every 6 s: 4 frames share a sample with each one.
+        let uneven: Vec<FramePoint> = run(3, 6, 20).collect();
+        assert_eq!(overlap_block(&uneven), 4);
+        assert_eq!(overlap_block(&[]), 1);
     }
 
     #[test]

@@ -34,7 +34,13 @@ pub struct FramePoint {
     pub method_version: u32,
     /// Standard error of `value`; `None` for frames stored without one.
     pub std_error: Option<f64>,
+    /// Length of the frame, µs (its run's `frame_s`).
+    pub frame_us: i64,
 }
+
+/// One history point as the query packs it: t_us, value and std_error
+/// as exact text, run_id, frame index, method version, frame_us.
+type HistoryRow = (i64, String, i64, i64, u32, Option<String>, i64);
 
 /// The column holding `term`; a closed set, so never user text in SQL.
 fn column(term: Term) -> &'static str {
@@ -102,7 +108,8 @@ impl Store {
         // the `!` lifts SQLite's 16-digit cap), so they round-trip exactly.
         let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
             "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index, f.method_version, \
-                 CASE WHEN f.{col}_se IS NULL THEN NULL ELSE printf('%!.17g', f.{col}_se) END) \
+                 CASE WHEN f.{col}_se IS NULL THEN NULL ELSE printf('%!.17g', f.{col}_se) END, \
+                 CAST(round(r.frame_s * 1e6) AS INTEGER)) \
                ORDER BY f.t_us, f.run_id, f.frame_index) \
              FROM frames f JOIN runs r ON r.id = f.run_id \
              WHERE r.serial = ?1 AND f.axis = ?2 AND f.{col} IS NOT NULL AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
@@ -113,27 +120,31 @@ impl Store {
         .bind(to_us)
         .fetch_one(&self.reads)
         .await?;
-        let rows: Vec<(i64, String, i64, i64, u32, Option<String>)> =
-            serde_json::from_str(packed.as_deref().unwrap_or("[]"))
-                .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
+        let rows: Vec<HistoryRow> = serde_json::from_str(packed.as_deref().unwrap_or("[]"))
+            .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
         rows.into_iter()
-            .map(|(t_us, value, run_id, frame, method_version, std_error)| {
-                let number = |text: &str| {
-                    text.parse::<f64>().map_err(|e| {
-                        StoreError::Corrupt(format!("history of {serial}/{axis}: {text:?}: {e}"))
+            .map(
+                |(t_us, value, run_id, frame, method_version, std_error, frame_us)| {
+                    let number = |text: &str| {
+                        text.parse::<f64>().map_err(|e| {
+                            StoreError::Corrupt(format!(
+                                "history of {serial}/{axis}: {text:?}: {e}"
+                            ))
+                        })
+                    };
+                    let value = number(&value)?;
+                    let std_error = std_error.as_deref().map(number).transpose()?;
+                    Ok(FramePoint {
+                        t_us,
+                        value,
+                        run_id,
+                        frame,
+                        method_version,
+                        std_error,
+                        frame_us,
                     })
-                };
-                let value = number(&value)?;
-                let std_error = std_error.as_deref().map(number).transpose()?;
-                Ok(FramePoint {
-                    t_us,
-                    value,
-                    run_id,
-                    frame,
-                    method_version,
-                    std_error,
-                })
-            })
+                },
+            )
             .collect()
     }
 
