@@ -2,11 +2,12 @@
 //! for (a, b) and the restored time response.
 //!
 //! Two numerical choices differ from the printed formulas but not in value:
-//! the least-squares problem of eq. 6 is solved by a QR factorisation of B
-//! (not by inverting B^T B), and the responses of eqs. 8-9 are written with
-//! `expm1` so that they stay exact as a -> 0 (where b/a blows up).
+//! the least-squares problem of eq. 6 is solved from centred sums (the
+//! intercept column of B separates out; not by inverting B^T B, which loses
+//! half the digits for long series), and the responses of eqs. 8-9 are
+//! written with `expm1` so that they stay exact as a -> 0 (where b/a blows
+//! up).
 
-use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::{GreyError, check_finite};
@@ -56,26 +57,31 @@ impl Gm11 {
                 value,
             });
         }
-        // Eq. 2 (1-AGO) and eq. 3 (background values z(k), k = 2..n).
-        let mut x1 = x0.to_vec();
-        for k in 1..n {
-            x1[k] += x1[k - 1];
-        }
-        let m = n - 1;
-        let bmat = DMatrix::from_fn(m, 2, |r, c| {
-            if c == 0 {
-                -(x1[r + 1] + x1[r]) / 2.0
-            } else {
-                1.0
-            }
+        // Eq. 2 (1-AGO) and eq. 3 (background values z(k), k = 2..n), one
+        // pass at a time: the running sum x1 is recomputed, not stored.
+        let background = || {
+            let mut x1 = x0[0];
+            x0[1..].iter().map(move |&v| {
+                let z = x1 + v / 2.0;
+                x1 += v;
+                (z, v)
+            })
+        };
+        // Eq. 6: least squares of x0(k) = -a z(k) + b. With an intercept
+        // column the problem separates: centred z and x0 give the slope,
+        // the means give b. Two passes (means, then centred sums) keep it
+        // as accurate as a QR of B, without forming B.
+        let m = (n - 1) as f64;
+        let (sum_z, sum_y) = background().fold((0.0, 0.0), |(sz, sy), (z, y)| (sz + z, sy + y));
+        let (mean_z, mean_y) = (sum_z / m, sum_y / m);
+        let (szz, szy, zz) = background().fold((0.0, 0.0, 0.0), |(szz, szy, zz), (z, y)| {
+            let dz = z - mean_z;
+            (szz + dz * dz, szy + dz * (y - mean_y), zz + z * z)
         });
-        let y = DVector::from_iterator(m, x0[1..].iter().copied());
-        // Eq. 6 by QR: R p = Q^T Y.
-        let qr = bmat.qr();
-        let r = qr.r();
-        let rhs = qr.q().transpose() * y;
-        let r00 = r[(0, 0)].abs();
-        let r11 = r[(1, 1)].abs();
+        // The rank test of a QR of B = [-z, 1]: |R11| = |z|, and |R22|, the
+        // part of the ones column orthogonal to z, is sqrt(m Szz) / |z|.
+        let r00 = zz.sqrt();
+        let r11 = (m * szz).sqrt() / r00;
         let full_rank = r00.is_finite() && r11.is_finite() && r11 > 16.0 * f64::EPSILON * r00;
         if !full_rank {
             return Err(GreyError::Degenerate {
@@ -83,13 +89,8 @@ impl Gm11 {
                 reason: format!("|R22| = {r11:e} relative to |R11| = {r00:e}"),
             });
         }
-        let p = r
-            .solve_upper_triangular(&rhs)
-            .ok_or_else(|| GreyError::Degenerate {
-                parameter,
-                reason: "triangular solve failed".into(),
-            })?;
-        let (a, b) = (p[0], p[1]);
+        let a = -szy / szz;
+        let b = mean_y + a * mean_z;
         if !a.is_finite() || !b.is_finite() {
             return Err(GreyError::Degenerate {
                 parameter,
@@ -111,7 +112,14 @@ impl Gm11 {
     /// x0(1) e^{-a(k-1)} + b (1 - e^{-a(k-1)})/a.
     pub fn cumulative(&self, k: usize) -> f64 {
         let t = k.saturating_sub(1) as f64;
-        self.x0_first * (-self.a * t).exp() + self.b * t * expm1_over(-self.a * t)
+        // One expm1 serves both terms: e^{-at} = 1 + m and
+        // t (e^{-at} - 1)/(-at) = m / (-a), both exact as a -> 0.
+        let u = -self.a * t;
+        if u == 0.0 {
+            return self.x0_first + self.b * t;
+        }
+        let m = u.exp_m1();
+        self.x0_first * (1.0 + m) + self.b * t * (m / u)
     }
 
     /// Eq. 9: restored x̂(0)(k) for 1-based k; x̂(0)(1) = x0(1), and for
@@ -141,5 +149,42 @@ impl Gm11 {
                 }
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cumulative_response_is_eq_8_and_its_limit_at_a_zero() {
+        let gm = Gm11 {
+            a: -0.03,
+            b: 2.0,
+            x0_first: 5.0,
+            n: 10,
+        };
+        for k in 1..40 {
+            let t = (k - 1) as f64;
+            let eq8 = (gm.x0_first - gm.b / gm.a) * (-gm.a * t).exp() + gm.b / gm.a;
+            assert!((gm.cumulative(k) - eq8).abs() <= 1e-12 * eq8.abs(), "k {k}");
+        }
+        // a -> 0: x1(k) -> x0(1) + b (k - 1), with no 0/0.
+        let flat = Gm11 { a: 1e-300, ..gm };
+        assert!((flat.cumulative(11) - (5.0 + 2.0 * 10.0)).abs() < 1e-12);
+        let zero = Gm11 { a: 0.0, ..gm };
+        assert_eq!(zero.cumulative(11), 25.0);
+    }
+
+    #[test]
+    fn centred_sums_recover_an_exact_exponential() {
+        // x0(k) = c e^{-a (k-1)} is an exact GM(1,1) series only in the
+        // limit; its least-squares a is close to the generating one.
+        let x: Vec<f64> = (0..200).map(|k| 3.0 * (0.01 * k as f64).exp()).collect();
+        let gm = Gm11::fit(&x).unwrap();
+        assert!((gm.a + 0.01).abs() < 1e-5, "a = {}", gm.a);
+        let constant = vec![2.0; 30];
+        let gm = Gm11::fit(&constant).unwrap();
+        assert!(gm.a.abs() < 1e-12 && (gm.b - 2.0).abs() < 1e-9, "{gm:?}");
     }
 }

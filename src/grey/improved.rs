@@ -188,14 +188,8 @@ pub fn fit_improved(
     for j in w..n {
         fitted.push(one_step_prediction(&x[..j], p, w)?);
     }
-    let processed = preprocess(&x[n - w..], p)?;
-    let y = processed.modelled();
-    let c = processed.shift();
-    let forecast = rolling_forecast(&y, y.len(), horizon, min_tail)?
-        .into_iter()
-        .map(|v| v - c)
-        .collect();
-    let model = last_window_model(&y, y.len(), min_tail)?;
+    let (processed, forecast) = last_window_forecast(x, p, w, horizon)?;
+    let model = last_window_model(&processed.modelled(), w, min_tail)?;
     Ok(ImprovedFit {
         processed,
         window: w,
@@ -204,6 +198,38 @@ pub fn fit_improved(
         forecast,
         model,
     })
+}
+
+/// The improved model's forecast of `horizon` values after `x` without its
+/// in-sample values: the forecast reads only the last window (steps 1-3 on
+/// it, then the rolling GM), so a bootstrap that needs only forecasts skips
+/// the n one-step predictions.
+pub fn improved_forecast(
+    x: &[f64],
+    p: &ImprovedParams,
+    horizon: usize,
+) -> Result<Vec<f64>, GreyError> {
+    p.min_tail()?;
+    let w = p.resolve_window(x.len())?;
+    Ok(last_window_forecast(x, p, w, horizon)?.1)
+}
+
+/// Steps 1-3 on the last `w` points of `x` and the rolling forecast from
+/// them, in the series' own values.
+fn last_window_forecast(
+    x: &[f64],
+    p: &ImprovedParams,
+    w: usize,
+    horizon: usize,
+) -> Result<(Processed, Vec<f64>), GreyError> {
+    let processed = preprocess(&x[x.len() - w..], p)?;
+    let y = processed.modelled();
+    let c = processed.shift();
+    let forecast = rolling_forecast(&y, y.len(), horizon, p.min_tail()?)?
+        .into_iter()
+        .map(|v| v - c)
+        .collect();
+    Ok((processed, forecast))
 }
 
 /// Prediction of the point after `history` from data before it only: steps

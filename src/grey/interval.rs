@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 
 use super::GreyError;
 use super::improved::ImprovedParams;
-use super::models::{Concrete, Prediction, predict};
+use super::models::{Concrete, Prediction, forecast_only};
 
 /// Normal quantiles of the two-sided 80 % and 95 % intervals.
 const Z80: f64 = 1.281_551_565_545;
@@ -173,10 +173,10 @@ pub fn bootstrap(
             }
             i += block;
         }
-        if let Ok(p) = predict(model, &y, horizon, improved)
-            && p.forecast.iter().all(|v| v.is_finite())
+        if let Ok(f) = forecast_only(model, &y, horizon, improved)
+            && f.iter().all(|v| v.is_finite())
         {
-            replicate_forecasts.push(p.forecast);
+            replicate_forecasts.push(f);
         }
     }
     let replicates = replicate_forecasts.len();
@@ -252,8 +252,10 @@ fn affordable_replicates(
     improved: &ImprovedParams,
     asked: usize,
 ) -> usize {
+    // A replicate resamples all n points; the improved model then refits
+    // only its last window, once per forecast step.
     let per_step = match model {
-        Concrete::Improved => improved.window.unwrap_or(n).max(1),
+        Concrete::Improved => improved.resolve_window(n).unwrap_or(n).max(1),
         _ => 1,
     };
     let cost = n.saturating_add(horizon.saturating_mul(per_step)).max(1);
@@ -432,6 +434,7 @@ fn normal_exceed(mean: f64, sd: f64, threshold: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grey::models::predict;
     use rand_distr::{Distribution, Normal};
 
     /// A straight drift with known noise: the line's 80 % interval must

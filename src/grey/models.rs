@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::baseline::Baseline;
 use super::forecast::positivity_shift;
-use super::improved::{ImprovedFit, ImprovedParams, fit_improved};
+use super::improved::{ImprovedFit, ImprovedParams, fit_improved, improved_forecast};
 use super::shift::{LevelShift, MIN_SEGMENT};
 use super::{Gm11, GreyError};
 
@@ -108,6 +108,30 @@ pub fn predict(
                 forecast: vec![s.after; horizon],
             })
         }
+    }
+}
+
+/// Only the forecast of [`predict`], skipping the in-sample values where
+/// they cost (a GM(1,1)'s n exponentials, the improved model's n one-step
+/// predictions): what a bootstrap replicate needs.
+pub fn forecast_only(
+    model: Concrete,
+    x: &[f64],
+    horizon: usize,
+    improved: &ImprovedParams,
+) -> Result<Vec<f64>, GreyError> {
+    match model {
+        Concrete::Classic => {
+            let c = positivity_shift(x);
+            let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
+            Ok(Gm11::fit(&shifted)?
+                .forecast(horizon)?
+                .into_iter()
+                .map(|v| v - c)
+                .collect())
+        }
+        Concrete::Improved => improved_forecast(x, improved, horizon),
+        _ => Ok(predict(model, x, horizon, improved)?.forecast),
     }
 }
 

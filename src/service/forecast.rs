@@ -232,22 +232,34 @@ pub fn forecasts_for(
         .collect()
 }
 
+/// One history of a serial: its axis, coefficient and points.
+pub type History = (String, Term, Vec<FramePoint>);
+
+/// The cached forecasts of every history of `serial`, the histories
+/// forecast in parallel (each is independent, and a job's refresh is
+/// otherwise one core's work on 30 long series).
+pub fn cache_forecasts(serial: &str, histories: &[History]) -> Vec<StoredForecast> {
+    use rayon::prelude::*;
+    histories
+        .par_iter()
+        .flat_map_iter(|(axis, term, points)| forecasts_for(serial, axis, *term, points))
+        .collect()
+}
+
 /// Recomputes and caches every forecast of a serial: each axis, each
 /// coefficient, both models.
 pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreError> {
-    let mut all = Vec::new();
+    let mut histories: Vec<History> = Vec::new();
     for axis in store.axes_of(serial).await? {
         for term in Term::ALL {
             let points = store.history(serial, &axis, term, None, None).await?;
-            let serial = serial.to_string();
-            let axis = axis.clone();
-            let forecasts =
-                tokio::task::spawn_blocking(move || forecasts_for(&serial, &axis, term, &points))
-                    .await
-                    .unwrap_or_default();
-            all.extend(forecasts);
+            histories.push((axis.clone(), term, points));
         }
     }
+    let owned = serial.to_string();
+    let all = tokio::task::spawn_blocking(move || cache_forecasts(&owned, &histories))
+        .await
+        .unwrap_or_default();
     store.replace_forecasts(serial, &all).await
 }
 

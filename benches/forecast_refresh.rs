@@ -1,0 +1,67 @@
+//! Benchmark: the forecast cache refresh after a job, the forecasts of
+//! every cached series of one gyro (3 axes x 5 coefficients x the classic
+//! and improved models, 120 steps, 50-replicate bootstrap each) on
+//! 36 000-frame histories, as `refresh_forecasts` runs them after reading
+//! them (`cargo bench --bench forecast_refresh`). Target: under 1 s.
+
+use std::time::Instant;
+
+use gyrocast::fit::Term;
+use gyrocast::service::forecast::{History, cache_forecasts};
+use gyrocast::storage::FramePoint;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+const FRAMES: usize = 36_000;
+const ROUNDS: usize = 5;
+
+/// A drifting coefficient history of 20 s frames with 11 % estimation
+/// noise and its standard errors, as a job stores it.
+fn history(seed: u64, level: f64) -> Vec<FramePoint> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, 1.0).unwrap();
+    (0..FRAMES)
+        .map(|k| {
+            let truth = level * (1.0 + 0.3 * k as f64 / FRAMES as f64);
+            let se = 0.11 * truth;
+            FramePoint {
+                t_us: k as i64 * 20_000_000,
+                value: truth + se * noise.sample(&mut rng),
+                run_id: 1 + (k / 90) as i64,
+                frame: (k % 90) as i64,
+                method_version: gyrocast::analysis::method::METHOD_VERSION,
+                std_error: Some(se),
+                frame_us: 20_000_000,
+            }
+        })
+        .collect()
+}
+
+fn main() {
+    let series: Vec<History> = ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .flat_map(|(a, axis)| {
+            Term::ALL.iter().enumerate().map(move |(t, &term)| {
+                let level = 10f64.powi(-(t as i32)) * (1.0 + a as f64 * 0.1);
+                (axis.to_string(), term, history((a * 5 + t) as u64, level))
+            })
+        })
+        .collect();
+    let mut times = Vec::new();
+    let mut forecasts = 0;
+    for _ in 0..ROUNDS {
+        let start = Instant::now();
+        forecasts = cache_forecasts("SN-BENCH", &series).len();
+        times.push(start.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "forecast cache refresh: {} histories of {FRAMES} frames, {forecasts} forecasts: median {:.3} s, min {:.3} s, max {:.3} s ({ROUNDS} rounds; target < 1 s)",
+        series.len(),
+        times[ROUNDS / 2],
+        times[0],
+        times[ROUNDS - 1]
+    );
+}
