@@ -1337,7 +1337,7 @@ components:
     CachedModel:
       name: model
       in: query
-      description: Grey model of the cached forecasts.
+      description: 'Model of the cached forecasts: auto (the one the history supports best, as model=auto of a forecast), the classic or the improved GM(1,1).'
       schema:
         $ref: '#/components/schemas/CachedModel'
     Threshold:
@@ -1582,8 +1582,8 @@ components:
       enum: [classic, improved, linear, mean, last, shift]
     CachedModel:
       type: string
-      enum: [classic, improved]
-      default: classic
+      enum: [auto, classic, improved]
+      default: auto
     Band:
       type: object
       required: [lo, hi]
@@ -2004,7 +2004,7 @@ components:
           description: Posterior-variance grade of the in-sample fit (1 best, 4 worst).
         a:
           type: [number, 'null']
-          description: GM(1,1) development coefficient (negative means growing), 1/step.
+          description: 'GM(1,1) development coefficient (negative means growing), 1/step; null when the model is no GM(1,1) (auto choosing the line, the mean or a level shift).'
         at_horizon:
           type: [number, 'null']
           description: Forecast `horizon` frames ahead, in the coefficient's unit.
@@ -2022,7 +2022,7 @@ components:
         coefficients: {$ref: '#/components/schemas/Coefficients'}
         forecasts:
           type: object
-          description: Per coefficient, the cached forecasts by model (classic, improved); a model the history did not allow is absent.
+          description: Per coefficient, the cached forecasts by model (auto, classic, improved); a model the history did not allow is absent.
           required: [Q, N, B, K, R]
           additionalProperties: false
           properties:
@@ -2035,6 +2035,7 @@ components:
     ForecastsByModel:
       type: object
       properties:
+        auto: {$ref: '#/components/schemas/CachedForecast'}
         classic: {$ref: '#/components/schemas/CachedForecast'}
         improved: {$ref: '#/components/schemas/CachedForecast'}
       additionalProperties: false
@@ -2149,7 +2150,7 @@ components:
                 linear: {$ref: '#/components/schemas/BaselineError'}
         skill: {type: [number, 'null'], description: '1 - mae / (smallest baseline mae), dimensionless; > 0 when the model beats every baseline.'}
         signal:
-          description: 'C, P and grade against the signal under the held-out values (their standard errors removed, errors in variables); null without standard errors (histories do not store them yet).'
+          description: 'C, P and grade against the signal under the held-out values (their standard errors removed, errors in variables: each spread split along the holdout''s least-squares line, the line''s part less its share of the noise, the rest counted where it stands out of the noise); null without standard errors (frames stored before migration 0006 have none).'
           anyOf:
             - type: 'null'
             - type: object

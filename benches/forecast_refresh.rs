@@ -1,6 +1,6 @@
 //! Benchmark: the forecast cache refresh after a job, the forecasts of
-//! every cached series of one gyro (3 axes x 5 coefficients x the classic
-//! and improved models, 120 steps, 50-replicate bootstrap each) on
+//! every cached series of one gyro (3 axes x 5 coefficients x the auto,
+//! classic and improved models, 120 steps, 50-replicate bootstrap each) on
 //! 36 000-frame histories, as `refresh_forecasts` runs them after reading
 //! them (`cargo bench --bench forecast_refresh`). Target: under 1 s.
 

@@ -198,8 +198,7 @@ async fn csv_exports_carry_the_json_numbers() {
     let route = "/v1/fleet";
     let p = "/v1/fleet?coef=N&threshold=0.02";
     let json = get_json(&app, route, p, None).await;
-    let (header, rows) =
-        get_csv(&app, route, p, "text/csv, */*;q=0.1", "fleet_N_classic.csv").await;
+    let (header, rows) = get_csv(&app, route, p, "text/csv, */*;q=0.1", "fleet_N_auto.csv").await;
     assert_eq!(
         header,
         [

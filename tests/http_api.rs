@@ -895,6 +895,22 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
             "threshold {threshold}: p_exceed {got}"
         );
     }
+    // Without a model the fleet ranks the cached auto forecast: the one a
+    // forecast with model=auto makes.
+    let row = fleet_row(&app, "/v1/fleet?axis=x&coef=N&horizon=30", "GYRO-B").await;
+    let auto = get_ok(
+        &app,
+        "/v1/gyros/{serial}/forecast",
+        "/v1/gyros/GYRO-B/forecast?axis=x&coef=N&model=auto&horizon=30",
+    )
+    .await;
+    let want = f64s(&auto["forecast"])[29];
+    let got = row["forecast_at_horizon"].as_f64().unwrap();
+    assert!(
+        close(got, want, 1e-9),
+        "fleet {got} vs auto {want} ({})",
+        auto["chosen_model"]
+    );
     let gyro_b = get_ok(&app, "/v1/gyros/{serial}", "/v1/gyros/GYRO-B").await;
     assert_eq!(gyro_b["runs"], 1);
     let b_jobs = get_ok(&app, "/v1/jobs", "/v1/jobs?serial=GYRO-B").await;

@@ -164,15 +164,16 @@ pub struct ImprovedFit {
     pub model: CorrectedGm,
 }
 
-/// In-sample values of the model on one raw window, in the input's units.
-fn in_sample(x: &[f64], p: &ImprovedParams) -> Result<(Vec<f64>, usize), GreyError> {
+/// In-sample values of the model on one raw window, in the input's units,
+/// and the window's steps 1-3.
+fn in_sample(x: &[f64], p: &ImprovedParams) -> Result<(Vec<f64>, usize, Processed), GreyError> {
     let processed = preprocess(x, p)?;
     let y = processed.modelled();
     let model = CorrectedGm::fit(&y, p.min_tail()?)?;
     let from = processed.modelled_from;
     let mut out = x[..from].to_vec();
     out.extend((1..=y.len()).map(|k| model.value(k) - processed.shift()));
-    Ok((out, from))
+    Ok((out, from, processed))
 }
 
 /// Runs the whole pipeline on the training part `x`.
@@ -184,11 +185,18 @@ pub fn fit_improved(
     let min_tail = p.min_tail()?;
     let n = x.len();
     let w = p.resolve_window(n)?;
-    let (mut fitted, fitted_from) = in_sample(&x[..w], p)?;
+    let (mut fitted, fitted_from, first) = in_sample(&x[..w], p)?;
     for j in w..n {
         fitted.push(one_step_prediction(&x[..j], p, w)?);
     }
-    let (processed, forecast) = last_window_forecast(x, p, w, horizon)?;
+    // With the default window (the whole series) the first window is the
+    // last one: its steps 1-3 are not run twice.
+    let processed = if w == n {
+        first
+    } else {
+        preprocess(&x[n - w..], p)?
+    };
+    let forecast = window_forecast(&processed, horizon, min_tail)?;
     let model = last_window_model(&processed.modelled(), w, min_tail)?;
     Ok(ImprovedFit {
         processed,
@@ -209,27 +217,24 @@ pub fn improved_forecast(
     p: &ImprovedParams,
     horizon: usize,
 ) -> Result<Vec<f64>, GreyError> {
-    p.min_tail()?;
+    let min_tail = p.min_tail()?;
     let w = p.resolve_window(x.len())?;
-    Ok(last_window_forecast(x, p, w, horizon)?.1)
+    window_forecast(&preprocess(&x[x.len() - w..], p)?, horizon, min_tail)
 }
 
-/// Steps 1-3 on the last `w` points of `x` and the rolling forecast from
-/// them, in the series' own values.
-fn last_window_forecast(
-    x: &[f64],
-    p: &ImprovedParams,
-    w: usize,
+/// The rolling forecast from a window's steps 1-3, in the series' own
+/// values.
+fn window_forecast(
+    processed: &Processed,
     horizon: usize,
-) -> Result<(Processed, Vec<f64>), GreyError> {
-    let processed = preprocess(&x[x.len() - w..], p)?;
+    min_tail: Option<usize>,
+) -> Result<Vec<f64>, GreyError> {
     let y = processed.modelled();
     let c = processed.shift();
-    let forecast = rolling_forecast(&y, y.len(), horizon, p.min_tail()?)?
+    Ok(rolling_forecast(&y, y.len(), horizon, min_tail)?
         .into_iter()
         .map(|v| v - c)
-        .collect();
-    Ok((processed, forecast))
+        .collect())
 }
 
 /// Prediction of the point after `history` from data before it only: steps

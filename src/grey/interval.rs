@@ -24,7 +24,7 @@
 //! forecast, centred on the model's, plus one N(0, s^2) misfit for the
 //! whole path.
 
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -164,10 +164,14 @@ pub fn bootstrap(
     let replicates = affordable_replicates(model, x.len(), horizon, improved, params.replicates);
     let mut replicate_forecasts: Vec<Vec<f64>> = Vec::with_capacity(replicates);
     let mut y = x.to_vec();
+    let span = (m - block + 1) as u64;
     for _ in 0..replicates {
         let mut i = 0;
         while i < m {
-            let start = rng.random_range(0..=m - block);
+            // A block start uniform on 0..=m - block by one 32-bit multiply
+            // (Lemire, ACM TOMACS 29, 2019, without the rejection step:
+            // the bias, under span / 2^32, is far below a bootstrap's).
+            let start = ((u64::from(rng.next_u32()) * span) >> 32) as usize;
             for j in 0..block.min(m - i) {
                 y[from + i + j] = centre.fitted[from + i + j] + centred[start + j];
             }

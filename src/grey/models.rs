@@ -131,7 +131,10 @@ pub fn forecast_only(
                 .collect())
         }
         Concrete::Improved => improved_forecast(x, improved, horizon),
-        _ => Ok(predict(model, x, horizon, improved)?.forecast),
+        Concrete::Linear => Ok(Baseline::Linear.forecast(x, horizon)),
+        Concrete::Mean => Ok(Baseline::Mean.forecast(x, horizon)),
+        Concrete::Last => Ok(Baseline::Last.forecast(x, horizon)),
+        Concrete::Shift => Ok(predict(model, x, horizon, improved)?.forecast),
     }
 }
 

@@ -55,15 +55,17 @@ fn model(q: &Query) -> Result<Model, ApiError> {
     )
 }
 
-/// `model` of the fleet view: the forecast cache holds the classic and
-/// the improved model only.
+/// `model` of the fleet view: the forecast cache holds auto (the
+/// default), the classic and the improved model.
 fn cached_model(q: &Query) -> Result<Model, ApiError> {
-    match q.parsed::<Model>("model", "classic or improved")? {
-        None => Ok(Model::default()),
-        Some(m @ (Model::Classic | Model::Improved)) => Ok(m),
+    match q.parsed::<Model>("model", "auto, classic or improved")? {
+        None => Ok(Model::Auto),
+        Some(m @ (Model::Auto | Model::Classic | Model::Improved)) => Ok(m),
         Some(m) => Err(ApiError::param(
             "model",
-            format!("\"{m}\" is not cached; the fleet view ranks classic or improved forecasts"),
+            format!(
+                "\"{m}\" is not cached; the fleet view ranks auto, classic or improved forecasts"
+            ),
         )),
     }
 }

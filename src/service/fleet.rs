@@ -30,7 +30,7 @@ impl Default for FleetQuery {
     fn default() -> Self {
         FleetQuery {
             term: DEFAULT_TERM,
-            model: Model::default(),
+            model: Model::Auto,
             axis: None,
             horizon: DEFAULT_HORIZON,
             threshold: None,

@@ -1,7 +1,8 @@
 //! Forecasts of a gyro's coefficient history: on demand (with holdout,
 //! a trimmed history and the times of the forecast steps), and the cache
-//! of both models' forecasts per axis and coefficient that every finished
-//! job, deletion and reanalysis refreshes for the fleet view.
+//! of the auto, classic and improved forecasts per axis and coefficient
+//! that every finished job, deletion and reanalysis refreshes for the fleet
+//! view.
 
 use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, IntervalParams, Model};
@@ -184,8 +185,9 @@ pub fn overlap_block(points: &[FramePoint]) -> usize {
     block
 }
 
-/// Forecasts of one history with both models, for the cache. A history
-/// the grey model cannot take (fewer than 4 points, non-finite) gives none.
+/// Forecasts of one history for the cache: `auto` (the fleet's default),
+/// the classic and the improved model. A history a model cannot take
+/// (fewer than 4 points, non-finite) gives none for it.
 pub fn forecasts_for(
     serial: &str,
     axis: &str,
@@ -197,7 +199,7 @@ pub fn forecasts_for(
     let Some(&latest) = series.last() else {
         return Vec::new();
     };
-    [Model::Classic, Model::Improved]
+    [Model::Auto, Model::Classic, Model::Improved]
         .into_iter()
         .filter_map(|model| {
             // The fleet view ranks by the probability of exceeding a
@@ -247,7 +249,7 @@ pub fn cache_forecasts(serial: &str, histories: &[History]) -> Vec<StoredForecas
 }
 
 /// Recomputes and caches every forecast of a serial: each axis, each
-/// coefficient, both models.
+/// coefficient, each cached model.
 pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreError> {
     let mut histories: Vec<History> = Vec::new();
     for axis in store.axes_of(serial).await? {
@@ -328,12 +330,13 @@ mod tests {
     }
 
     #[test]
-    fn cached_forecasts_hold_both_models_and_the_default_horizon_value() {
+    fn cached_forecasts_hold_every_cached_model_and_the_default_horizon_value() {
         let points: Vec<FramePoint> = (0..12)
             .map(|i| point(i * 20_000_000, 1.0 + 0.01 * i as f64))
             .collect();
         let f = forecasts_for("SN-1", "x", Term::N, &points);
-        assert_eq!(f.len(), 2);
+        let models: Vec<Model> = f.iter().map(|c| c.model).collect();
+        assert_eq!(models, [Model::Auto, Model::Classic, Model::Improved]);
         for c in &f {
             assert_eq!(c.path.len(), CACHED_HORIZON);
             assert_eq!(c.at_horizon, Some(c.path[DEFAULT_HORIZON - 1]));

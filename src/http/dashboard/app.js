@@ -75,7 +75,7 @@ async function chart(path, label) {
 }
 
 // ---------------------------------------------------------------- fleet
-const fleetState = { coef: "N", horizon: 30, threshold: "", model: "classic", filter: "", sort: "risk", desc: true };
+const fleetState = { coef: "N", horizon: 30, threshold: "", model: "auto", filter: "", sort: "risk", desc: true };
 
 async function fleetPage() {
   const s = fleetState;
@@ -148,7 +148,7 @@ async function fleetPage() {
     el("h1", { text: "Fleet" }),
     el("div", { class: "controls" },
       select("coefficient", s.coef, ["N", "B", "K", "Q", "R"], (v) => { s.coef = v; }),
-      select("model", s.model, ["classic", "improved"], (v) => { s.model = v; }),
+      select("model", s.model, ["auto", "classic", "improved"], (v) => { s.model = v; }),
       input("horizon (frames)", String(s.horizon), (v) => { s.horizon = v; }, { type: "number", min: "1", max: "120" }),
       input(`threshold (${unit})`, s.threshold, (v) => { s.threshold = v; }, { type: "number", step: "any" }),
       el("label", {}, "filter", filter)),
