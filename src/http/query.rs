@@ -46,13 +46,14 @@ fn term(q: &Query) -> Result<Term, ApiError> {
         .unwrap_or(DEFAULT_TERM))
 }
 
-/// `model`: classic, improved, linear, mean, last or auto (default
+/// `model`: classic, improved, linear, mean, last, shift or auto (default
 /// [`Model::default`]).
 fn model(q: &Query) -> Result<Model, ApiError> {
-    Ok(
-        q.parsed::<Model>("model", "classic, improved, linear, mean, last or auto")?
-            .unwrap_or_default(),
-    )
+    Ok(q.parsed::<Model>(
+        "model",
+        "classic, improved, linear, mean, last, shift or auto",
+    )?
+    .unwrap_or_default())
 }
 
 /// `model` of the fleet view: the forecast cache holds auto (the
