@@ -89,11 +89,7 @@ pub fn choose(
         _ => Some(difference_sd(x)),
     };
     let sigma = |i: usize| -> f64 {
-        let s = match (estimated_sd, se) {
-            (Some(s), _) => s,
-            (None, Some(se)) => se[i],
-            (None, None) => unreachable!("an estimate exists without standard errors"),
-        };
+        let s = estimated_sd.or_else(|| se.map(|se| se[i])).unwrap_or(0.0);
         s.max(floor).max(f64::MIN_POSITIVE)
     };
     let chi2: Vec<Option<f64>> = Concrete::CANDIDATES

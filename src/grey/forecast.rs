@@ -18,10 +18,10 @@ use super::auto::{self, Choice};
 use super::baseline::{self, Baseline};
 use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target};
 use super::interval::{self, Crossing, IntervalParams, Intervals};
-use super::models::{Concrete, classic_prediction, improved_prediction, predict};
+use super::models::{Concrete, classic_prediction, fit_shifted, improved_prediction, predict};
 use super::signal::{SignalAccuracy, against_signal, grade_label};
 use super::{
-    Accuracy, Gm11, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
+    Accuracy, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
     ResidualSkip, check_finite, level_ratio_test,
 };
 
@@ -506,9 +506,7 @@ pub fn forecast(
         .transpose()?;
     let (whole, a, b, positivity_shift, improved) = match chosen {
         Concrete::Classic => {
-            let c = self::positivity_shift(series);
-            let shifted: Vec<f64> = series.iter().map(|v| v + c).collect();
-            let gm = Gm11::fit(&shifted)?;
+            let (gm, c) = fit_shifted(series)?;
             let prediction = classic_prediction(&gm, c, req.horizon)?;
             (prediction, Some(gm.a), Some(gm.b), c, None)
         }

@@ -88,9 +88,8 @@ pub fn predict(
 ) -> Result<Prediction, GreyError> {
     match model {
         Concrete::Classic => {
-            let c = positivity_shift(x);
-            let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
-            classic_prediction(&Gm11::fit(&shifted)?, c, horizon)
+            let (gm, c) = fit_shifted(x)?;
+            classic_prediction(&gm, c, horizon)
         }
         Concrete::Improved => Ok(improved_prediction(&fit_improved(x, improved, horizon)?)),
         Concrete::Linear => Ok(baseline(Baseline::Linear, x, horizon)),
@@ -122,13 +121,8 @@ pub fn forecast_only(
 ) -> Result<Vec<f64>, GreyError> {
     match model {
         Concrete::Classic => {
-            let c = positivity_shift(x);
-            let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
-            Ok(Gm11::fit(&shifted)?
-                .forecast(horizon)?
-                .into_iter()
-                .map(|v| v - c)
-                .collect())
+            let (gm, c) = fit_shifted(x)?;
+            Ok(gm.forecast(horizon)?.into_iter().map(|v| v - c).collect())
         }
         Concrete::Improved => improved_forecast(x, improved, horizon),
         Concrete::Linear => Ok(Baseline::Linear.forecast(x, horizon)),
@@ -136,6 +130,13 @@ pub fn forecast_only(
         Concrete::Last => Ok(Baseline::Last.forecast(x, horizon)),
         Concrete::Shift => Ok(predict(model, x, horizon, improved)?.forecast),
     }
+}
+
+/// GM(1,1) fitted to `x` shifted by [`positivity_shift`], and the shift.
+pub fn fit_shifted(x: &[f64]) -> Result<(Gm11, f64), GreyError> {
+    let c = positivity_shift(x);
+    let shifted: Vec<f64> = x.iter().map(|v| v + c).collect();
+    Ok((Gm11::fit(&shifted)?, c))
 }
 
 /// The prediction of a GM(1,1) fitted to a series shifted by `shift`

@@ -199,6 +199,7 @@ pub fn forecasts_for(
     let Some(&latest) = series.last() else {
         return Vec::new();
     };
+    let block = overlap_block(points);
     [Model::Auto, Model::Classic, Model::Improved]
         .into_iter()
         .filter_map(|model| {
@@ -211,7 +212,7 @@ pub fn forecasts_for(
                 holdout: 0,
                 intervals: IntervalParams {
                     replicates: CACHED_REPLICATES,
-                    block: overlap_block(points),
+                    block,
                     ..IntervalParams::default()
                 },
                 ..ForecastRequest::default()
