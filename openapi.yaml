@@ -1107,7 +1107,7 @@ paths:
                 type: string
                 description: |
                   RFC 4180 CSV, CRLF line ends: the header
-                  `serial,axis,latest_<unit>,forecast_at_horizon_<unit>,grade,trend_a,first_step_over_threshold,risk,p_exceed`
+                  `serial,axis,latest_<unit>,forecast_at_horizon_<unit>,grade,trend_a,first_step_over_threshold,risk,p_exceed,chosen_model`
                   (unit as in `value_<unit>` of the history), then one row per ranked
                   row, riskiest first; an absent value is an empty field.
           headers:
@@ -2233,7 +2233,7 @@ components:
             model: {$ref: '#/components/schemas/Model'}
             chosen_model: {$ref: '#/components/schemas/ChosenModel'}
             auto:
-              description: 'model=auto only: every candidate''s fit to the training part. criterion = chi2 / (dispersion block) + parameters ln(n / block), the smallest chosen; block = frame_s / step_s.'
+              description: 'model=auto only: every candidate''s fit to the training part. criterion = chi2 / (dispersion block) + 1.5 parameters ln(n / block) (a stricter penalty than BIC''s; a shift or GM(1,1) is charged one parameter more), the smallest chosen; block = frame_s / step_s.'
               anyOf:
                 - type: 'null'
                 - type: object
@@ -2331,7 +2331,7 @@ components:
     # ------------------------------------------------------------------- fleet
     FleetRow:
       type: object
-      required: [serial, axis, latest, forecast_at_horizon, grade, trend_a, first_step_over_threshold, risk, p_exceed]
+      required: [serial, axis, latest, forecast_at_horizon, grade, trend_a, first_step_over_threshold, risk, p_exceed, chosen_model]
       properties:
         serial: {$ref: '#/components/schemas/SerialString'}
         axis: {type: string}
@@ -2352,6 +2352,10 @@ components:
           minimum: 0
           maximum: 1
           description: With a threshold, the probability that the coefficient exceeds it within `horizon` frames (the largest single-step normal probability of the cached forecast and its standard deviation); null without a threshold or for forecasts cached before standard deviations were kept. Rows rank by it first.
+        chosen_model:
+          type: [string, 'null']
+          enum: [classic, improved, linear, mean, shift, null]
+          description: The model that made the forecast (for model=auto, the one auto chose for this gyro axis); null for forecasts cached before it was kept.
       additionalProperties: false
     Fleet:
       type: object

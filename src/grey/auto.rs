@@ -17,12 +17,26 @@
 //! - overlapping frames (`block` = frame_s / step_s > 1) have correlated
 //!   errors, worth about n / block independent points: chi2 is divided by
 //!   `block` and n_eff = n / block;
-//! - criterion_m = chi2_m / (phi block) + p_m ln(n_eff), the smallest
+//! - criterion_m = chi2_m / (phi block) + λ p_m ln(n_eff), the smallest
 //!   wins; a tie goes to the simpler model.
 //!
-//! p_m counts the fitted parameters of [`Concrete::parameters`], except
-//! that a level shift's location, the best of n, is charged as two (as
-//! one, flat histories picked spurious shifts). Without standard errors, s
+//! BIC itself has λ = 1. Here λ = [`PENALTY_SCALE`] = 1.5, because the
+//! aim is a forecast, not the model that generated the data: a spurious
+//! slope costs little in-sample but grows with the horizon. On flat
+//! histories BIC (|t| of a spurious slope > 2.0) picked a line 4 % of
+//! the time and those picks made auto's error 1.33 times the training
+//! mean's; λ = 1.5 (|t| > 2.5) cuts that to 1.16, and on linear drifts
+//! of 4 or more standard errors it still finds the trend (1.07 times the
+//! line's error). No threshold serves both: a slope of 2-3 standard errors
+//! costs whichever model is not picked (measured in the README).
+//!
+//! p_m counts the fitted parameters of [`Concrete::parameters`], and a
+//! curved model (level shift, classic or improved GM(1,1)) is charged one
+//! more: a level shift's location is the best of n (as one, flat histories
+//! picked spurious shifts); a GM(1,1)'s curvature, which 60 noisy points
+//! hardly resolve, is what carries its forecast away from a line's 30
+//! steps out (charged as 3, it took 3 % of linear drifts, and those
+//! forecasts were far off). Without standard errors, s
 //! is one robust estimate from the first differences, 1.4826 MAD(dx) /
 //! sqrt(2), which a trend or a single step hardly moves.
 //!
@@ -48,7 +62,8 @@ pub struct Score {
     pub chi2: Option<f64>,
     /// Parameters charged by the criterion.
     pub parameters: usize,
-    /// chi2 / (dispersion block) + parameters ln(n / block); smallest wins.
+    /// chi2 / (dispersion block) + λ parameters ln(n / block); smallest
+    /// wins.
     pub criterion: Option<f64>,
 }
 
@@ -123,6 +138,7 @@ pub fn choose(
     };
     let block = block.max(1) as f64;
     let log_n = (n as f64 / block).max(1.0).ln();
+    let per_parameter = PENALTY_SCALE * log_n;
     let scores: Vec<Score> = Concrete::CANDIDATES
         .iter()
         .zip(&chi2)
@@ -132,7 +148,8 @@ pub fn choose(
                 model,
                 chi2,
                 parameters,
-                criterion: chi2.map(|c| c / (dispersion * block) + parameters as f64 * log_n),
+                criterion: chi2
+                    .map(|c| c / (dispersion * block) + parameters as f64 * per_parameter),
             }
         })
         .collect();
@@ -153,10 +170,13 @@ pub fn choose(
     })
 }
 
+/// λ: the criterion's penalty per parameter in units of BIC's ln(n).
+pub const PENALTY_SCALE: f64 = 1.5;
+
 fn charged_parameters(model: Concrete) -> usize {
     match model {
-        Concrete::Shift => model.parameters() + 1,
-        _ => model.parameters(),
+        Concrete::Shift | Concrete::Classic | Concrete::Improved => model.parameters() + 1,
+        Concrete::Mean | Concrete::Linear | Concrete::Last => model.parameters(),
     }
 }
 
@@ -219,8 +239,8 @@ mod tests {
     fn a_flat_series_is_forecast_by_its_mean() {
         for with_se in [true, false] {
             let p = picks(|_| 5.0, with_se);
-            // BIC's chance of adding a spurious parameter at n = 60 is
-            // about 4 %.
+            // The chance of a spurious slope beyond 2.5 of its standard
+            // errors is about 1.3 %.
             assert!(count(&p, Concrete::Mean) >= 35, "with_se {with_se}: {p:?}");
         }
     }

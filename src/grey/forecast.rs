@@ -2,7 +2,8 @@
 //! the line, the mean, a level shift, or the best of them by a noise-aware
 //! information criterion) to the whole
 //! series and forecasts `horizon` values past its end with prediction
-//! intervals ([`super::interval`]) and, given a threshold, the probability
+//! intervals ([`super::interval`], widened for `auto` by its runners-up:
+//! [`super::selection`]) and, given a threshold, the probability
 //! of crossing it. Accuracy (eqs. 10-15, Table 2) is measured in sample
 //! and, with a holdout, out of sample: a model fitted to all but the last
 //! `holdout` values forecasts them, next to the naive baselines and, given
@@ -18,7 +19,10 @@ use super::auto::{self, Choice};
 use super::baseline::{self, Baseline};
 use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target};
 use super::interval::{self, Crossing, IntervalParams, Intervals};
-use super::models::{Concrete, classic_prediction, fit_shifted, improved_prediction, predict};
+use super::models::{
+    Concrete, classic_prediction, fit_shifted, forecast_only, improved_prediction, predict,
+};
+use super::selection;
 use super::signal::{SignalAccuracy, against_signal, grade_label};
 use super::{
     Accuracy, GreyError, LevelRatioTest, MIN_POINTS, RequestError, ResidualCorrection,
@@ -478,6 +482,22 @@ fn check_request(
     Ok(n)
 }
 
+/// [`selection::widen`] with the forecasts of `runners_up` fitted to `x`
+/// (a runner-up that cannot forecast `x` is left out).
+fn widen_by_runners_up(
+    u: &mut interval::Uncertainty,
+    centre: &[f64],
+    runners_up: &[(Concrete, f64)],
+    x: &[f64],
+    p: &ImprovedParams,
+) {
+    let others: Vec<(f64, Vec<f64>)> = runners_up
+        .iter()
+        .filter_map(|&(m, w)| Some((w, forecast_only(m, x, centre.len(), p).ok()?)))
+        .collect();
+    selection::widen(u, centre, &others);
+}
+
 /// Fits `req.model` to `series` (whose points have standard errors `se`,
 /// when known), forecasts `req.horizon` values past its end with
 /// intervals, and validates on the last `req.holdout` values with a model
@@ -541,7 +561,9 @@ pub fn forecast(
             None,
         ),
     };
-    let uncertainty = interval::bootstrap(chosen, series, se, &whole, p, &req.intervals)?;
+    let runners_up = auto.as_ref().map(selection::runners_up).unwrap_or_default();
+    let mut uncertainty = interval::bootstrap(chosen, series, se, &whole, p, &req.intervals)?;
+    widen_by_runners_up(&mut uncertainty, &whole.forecast, &runners_up, series, p);
     let threshold = req
         .threshold
         .map(|t| interval::crossing(&uncertainty, &whole.forecast, series.len(), t));
@@ -555,7 +577,8 @@ pub fn forecast(
         let part = predict(chosen, train, test.len(), p)?;
         let train_se = se.map(|s| &s[..n_train]);
         let test_se = se.map(|s| &s[n_train..]);
-        let part_u = interval::bootstrap(chosen, train, train_se, &part, p, &req.intervals)?;
+        let mut part_u = interval::bootstrap(chosen, train, train_se, &part, p, &req.intervals)?;
+        widen_by_runners_up(&mut part_u, &part.forecast, &runners_up, train, p);
         let mut raw = Validation::of(Against::Raw, test, part.forecast.clone(), block)?
             .with_baselines(train, test_se, block);
         raw.intervals = Some(part_u.intervals);

@@ -13,8 +13,8 @@
 //! refitted and forecast `replicates` times. The second is the residual
 //! variance left after removing the points' known estimation variance
 //! (errors in variables): s^2 = max(0, mean(r^2) m / (m - k) - mean(se^2)
-//! (1 + sqrt(2 / (m - k)))), the last term the chance excess of a model
-//! that fits.
+//! (1 + 1.645 sqrt(2 / (m - k)))), the last term the chance excess of a
+//! model that fits, at a one-sided 5 % level.
 //! Without standard errors the whole residual variance counts, and the
 //! intervals are those of a future *measured* value.
 //!
@@ -36,6 +36,11 @@ use super::models::{Concrete, Prediction, forecast_only};
 /// Normal quantiles of the two-sided 80 % and 95 % intervals.
 const Z80: f64 = 1.281_551_565_545;
 const Z95: f64 = 1.959_963_984_540;
+
+/// One-sided 5 % normal quantile: the residual variance must exceed the
+/// points' by this many chance standard deviations before the excess
+/// counts as structural misfit.
+const MISFIT_CRITICAL: f64 = 1.644_853_626_951;
 
 /// Fewer successful replicates than this and the intervals hold the
 /// structural misfit only (and say so in `replicates`).
@@ -148,12 +153,14 @@ pub fn bootstrap(
     let residual_var = residuals.iter().map(|r| r * r).sum::<f64>() / m.max(1) as f64 * dof;
     let point_var = se.map(|se| se[from..].iter().map(|s| s * s).sum::<f64>() / m.max(1) as f64);
     // With standard errors, the residual variance exceeds the points'
-    // by chance about half the time; only an excess beyond one standard
-    // deviation of that chance (2 / (m - k) relative) counts as misfit,
-    // so a model that fits does not get its intervals widened by noise.
+    // by chance about half the time, by a relative sd of sqrt(2 / (m - k));
+    // only the excess beyond a one-sided 5 % test counts as misfit. That
+    // chance excess is ~10 times a fitted mean's own variance (sigma^2 / m),
+    // so counted from one sd up it widened the intervals of 16 % of models
+    // that fit, and flat histories' 80 % intervals covered 84 % of the truth.
     let structural_var = match point_var {
         Some(v) => {
-            let chance = v * (2.0 / m.saturating_sub(k).max(1) as f64).sqrt();
+            let chance = MISFIT_CRITICAL * v * (2.0 / m.saturating_sub(k).max(1) as f64).sqrt();
             (residual_var - v - chance).max(0.0)
         }
         None => residual_var,

@@ -32,6 +32,7 @@ pub mod models;
 pub mod preprocess;
 pub mod residual;
 pub mod rolling;
+pub mod selection;
 pub mod shift;
 pub mod signal;
 

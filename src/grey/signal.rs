@@ -17,8 +17,7 @@
 //!   the noise (about 1/n of it), which is subtracted;
 //! - the rest, mean(r^2), holds sum(se_k^2 (1 - 1/n - q_k^2)) / n; its
 //!   excess over that counts only beyond one standard deviation of its
-//!   chance value (sqrt(2 / (n - 2)) relative), as the structural misfit
-//!   of [`super::interval`] does, and then in full.
+//!   chance value (sqrt(2 / (n - 2)) relative), and then in full.
 //!
 //! S1_signal^2 and S2_signal^2 are these of the values and of the errors,
 //! and C_signal = S2_signal / S1_signal. P is the share of points whose
