@@ -55,6 +55,7 @@ async fn main() {
                     horizon: 120,
                     path: path.clone(),
                     path_sd: Some(report.forecast_sd.clone()),
+                    chosen_model: model.concrete(),
                 })
             })
             .collect();

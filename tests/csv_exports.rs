@@ -210,7 +210,8 @@ async fn csv_exports_carry_the_json_numbers() {
             "trend_a",
             "first_step_over_threshold",
             "risk",
-            "p_exceed"
+            "p_exceed",
+            "chosen_model"
         ]
     );
     let jrows = json["rows"].as_array().unwrap();
@@ -234,6 +235,13 @@ async fn csv_exports_carry_the_json_numbers() {
         );
         same_number(&r["risk"], &j["risk"], "risk");
         same_number(&r["p_exceed"], &j["p_exceed"], "p_exceed");
+        // The default model is auto, and every row says what it chose.
+        let chosen = j["chosen_model"].as_str().unwrap();
+        assert!(
+            ["mean", "linear", "shift", "classic", "improved"].contains(&chosen),
+            "{j}"
+        );
+        assert_eq!(r["chosen_model"], chosen);
     }
 
     // Analysis: one row per frame and axis, timed like the history.

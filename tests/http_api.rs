@@ -911,6 +911,7 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
         "fleet {got} vs auto {want} ({})",
         auto["chosen_model"]
     );
+    assert_eq!(row["chosen_model"], auto["chosen_model"], "{row}");
     let gyro_b = get_ok(&app, "/v1/gyros/{serial}", "/v1/gyros/GYRO-B").await;
     assert_eq!(gyro_b["runs"], 1);
     let b_jobs = get_ok(&app, "/v1/jobs", "/v1/jobs?serial=GYRO-B").await;

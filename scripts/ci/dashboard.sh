@@ -82,6 +82,7 @@ check "fleet page finished loading" "$OUT/fleet.html" 'data-ready="yes"'
 for s in SN-STEADY-1 SN-STEADY-2 SN-DRIFT; do
     check "fleet table lists $s" "$OUT/fleet.html" "data-serial=\"$s\""
 done
+check "fleet table says which model auto chose" "$OUT/fleet.html" '<td class="text">(mean|linear|shift|classic|improved)</td>'
 first=$(grep -oE 'data-serial="[^"]+"' "$OUT/fleet.html" | head -1)
 if [[ "$first" == 'data-serial="SN-DRIFT"' ]]; then echo "ok: the drifting gyro is first by risk"
 else echo "FAILED: first row is $first, not SN-DRIFT"; fail=1; fi

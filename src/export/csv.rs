@@ -175,6 +175,9 @@ pub struct FleetLine {
     pub first_step_over_threshold: Option<i64>,
     pub risk: f64,
     pub p_exceed: Option<f64>,
+    /// The model that made the forecast (auto's choice); empty when the
+    /// cached row predates it.
+    pub chosen_model: Option<String>,
 }
 
 /// One row per fleet row, riskiest first, with the coefficient's unit in
@@ -192,6 +195,7 @@ pub fn fleet_csv(term: Term, rows: &[FleetLine]) -> String {
         "first_step_over_threshold".to_string(),
         "risk".to_string(),
         "p_exceed".to_string(),
+        "chosen_model".to_string(),
     ]);
     for r in rows {
         w.text(&r.serial)
@@ -203,6 +207,7 @@ pub fn fleet_csv(term: Term, rows: &[FleetLine]) -> String {
             .opt_integer(r.first_step_over_threshold)
             .number(r.risk)
             .opt_number(r.p_exceed)
+            .text(r.chosen_model.as_deref().unwrap_or(""))
             .end_row();
     }
     w.finish()

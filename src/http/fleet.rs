@@ -53,6 +53,7 @@ fn line(r: &Ranked) -> csv::FleetLine {
         first_step_over_threshold: r.first_crossing.map(|i| i as i64),
         risk: r.risk,
         p_exceed: r.p_exceed,
+        chosen_model: r.row.chosen_model.map(|m| m.to_string()),
     }
 }
 
@@ -67,5 +68,6 @@ fn row_json(r: &Ranked) -> Value {
         "first_step_over_threshold": r.first_crossing,
         "risk": r.risk,
         "p_exceed": r.p_exceed,
+        "chosen_model": r.row.chosen_model,
     })
 }

@@ -120,6 +120,7 @@ mod tests {
             grade: None,
             horizon: path.len() as i64,
             path_sd: None,
+            chosen_model: None,
             path,
         }
     }

@@ -228,6 +228,7 @@ pub fn forecasts_for(
                 a: report.a,
                 grade: Some(i64::from(report.accuracy.grade)),
                 horizon: CACHED_HORIZON as i64,
+                chosen_model: Some(report.chosen_model),
                 path: report.forecast,
                 path_sd: Some(report.forecast_sd),
             })

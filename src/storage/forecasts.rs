@@ -7,7 +7,7 @@ use sqlx::sqlite::SqliteRow;
 use super::records::GyroRecord;
 use super::{Store, StoreError, now_us};
 use crate::fit::Term;
-use crate::grey::Model;
+use crate::grey::{Concrete, Model};
 use sqlx::AssertSqlSafe;
 
 /// A forecast as cached: its summary and the forecast path.
@@ -31,6 +31,9 @@ pub struct StoredForecast {
     /// Its standard deviation at each step (the prediction intervals'
     /// basis); `None` for rows cached before it was kept.
     pub path_sd: Option<Vec<f64>>,
+    /// The model that made `path` (for `model=auto`, the one it chose);
+    /// `None` for rows cached before it was kept.
+    pub chosen_model: Option<Concrete>,
 }
 
 /// One gyro's row of the fleet view, before ranking.
@@ -52,7 +55,8 @@ impl Store {
         for f in forecasts {
             sqlx::query(
                 "INSERT INTO forecasts (serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, \
-                 path, updated_us, path_sd) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+                 path, updated_us, path_sd, chosen_model) \
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
             )
             .bind(&f.serial)
             .bind(&f.axis)
@@ -66,6 +70,7 @@ impl Store {
             .bind(le_bytes(&f.path))
             .bind(now)
             .bind(f.path_sd.as_deref().map(le_bytes))
+            .bind(f.chosen_model.map(|m| m.to_string()))
             .execute(&mut *tx)
             .await?;
         }
@@ -135,8 +140,8 @@ impl Store {
     }
 }
 
-const FLEET_COLUMNS: &str =
-    "serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, path, path_sd";
+const FLEET_COLUMNS: &str = "serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, path, path_sd, \
+     chosen_model";
 
 fn le_bytes(values: &[f64]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
@@ -157,6 +162,15 @@ fn parsed<T: std::str::FromStr>(r: &SqliteRow, column: &str) -> Result<T, StoreE
 }
 
 fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
+    let chosen: Option<String> = r.try_get("chosen_model")?;
+    let chosen_model = chosen
+        .map(|text| {
+            text.parse::<Model>()
+                .ok()
+                .and_then(Model::concrete)
+                .ok_or_else(|| StoreError::Corrupt(format!("forecasts.chosen_model {text:?}")))
+        })
+        .transpose()?;
     let path: Vec<u8> = r.try_get("path")?;
     let path_sd: Option<Vec<u8>> = r.try_get("path_sd")?;
     Ok(FleetRow {
@@ -171,5 +185,6 @@ fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
         horizon: r.try_get("horizon")?,
         path: from_le_bytes(&path),
         path_sd: path_sd.as_deref().map(from_le_bytes),
+        chosen_model,
     })
 }

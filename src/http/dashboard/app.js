@@ -96,6 +96,7 @@ async function fleetPage() {
       n: ax ? ax.coefficients.N : null, b: ax ? ax.coefficients.B : null,
       latest: r.latest, forecast: r.forecast_at_horizon, grade: r.grade,
       over: r.first_step_over_threshold, risk: r.risk, p: r.p_exceed,
+      chosen: r.chosen_model,
     };
   });
   const columns = [
@@ -103,6 +104,7 @@ async function fleetPage() {
     ["n", "N (deg/√h)"], ["b", "B (deg/h)"], ["latest", `latest ${fleet.coefficient} (${unit})`],
     ["forecast", `${fleet.coefficient} at +${fleet.horizon} frames (${unit})`], ["grade", "grade"],
     ["over", "first frame over threshold"], ["p", "P(over threshold)"], ["risk", "risk"],
+    ["chosen", "model", true],
   ];
   function render() {
     const shown = rows
@@ -127,7 +129,8 @@ async function fleetPage() {
       el("td", { text: num(r.forecast) }), el("td", { text: r.grade === null ? "-" : String(r.grade) }),
       el("td", { class: r.over ? "over" : "", text: r.over ? "+" + r.over : "–" }),
       el("td", { text: r.p === null || r.p === undefined ? "–" : Math.round(100 * r.p) + " %" }),
-      el("td", { text: num(r.risk, 3) })));
+      el("td", { text: num(r.risk, 3) }),
+      el("td", { class: "text", text: r.chosen || "–" })));
     const table = el("table", { id: "fleet" }, el("thead", {}, head), el("tbody", {}, ...body));
     document.getElementById("fleet-holder").replaceChildren(table);
   }
@@ -153,7 +156,7 @@ async function fleetPage() {
       input(`threshold (${unit})`, s.threshold, (v) => { s.threshold = v; }, { type: "number", step: "any" }),
       el("label", {}, "filter", filter)),
     el("div", { id: "fleet-holder" }),
-    el("p", { class: "muted", text: `${rows.length} rows (gyro × axis). P = probability of exceeding the threshold within the horizon. Risk = forecast at the horizon ÷ threshold (÷ latest without one). Click a heading to sort.` }));
+    el("p", { class: "muted", text: `${rows.length} rows (gyro × axis). P = probability of exceeding the threshold within the horizon. Risk = forecast at the horizon ÷ threshold (÷ latest without one). Model = the one that made the forecast (auto's choice). Click a heading to sort.` }));
   render();
 }
 
