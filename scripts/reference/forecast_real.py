@@ -25,29 +25,15 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from forecast_eval import run  # noqa: E402  (the same `gyrocast forecast` call)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BINARY = os.path.join(ROOT, "target", "release", "gyrocast")
 Z80, Z95 = 1.281551565545, 1.959963984540
 TRAIN, HORIZON, EVERY = 60, 30, 90
-
-
-def forecast(binary, values, ses, model):
-    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
-        for v, s in zip(values, ses):
-            f.write(f"{v!r},{s!r}\n")
-        path = f.name
-    try:
-        out = subprocess.run(
-            [binary, "forecast", path, "--model", model, "--horizon", str(HORIZON)],
-            check=True, capture_output=True, text=True,
-        )
-    finally:
-        os.unlink(path)
-    return json.loads(out.stdout)
 
 
 def series(doc, term):
@@ -82,7 +68,7 @@ def main():
                 future, future_se = v[o:o + HORIZON], s[o:o + HORIZON]
                 level = sum(train) / TRAIN
                 for m in models:
-                    doc_f = forecast(a.binary, train, train_se, m)
+                    doc_f = run(a.binary, train, train_se, m, [])
                     if m == "auto":
                         chosen[doc_f["chosen_model"]] = chosen.get(doc_f["chosen_model"], 0) + 1
                     sc = score[m]
