@@ -40,7 +40,7 @@ const Z95: f64 = 1.959_963_984_540;
 /// One-sided 5 % normal quantile: the residual variance must exceed the
 /// points' by this many chance standard deviations before the excess
 /// counts as structural misfit.
-const MISFIT_CRITICAL: f64 = 1.644_853_626_951;
+pub(super) const MISFIT_CRITICAL: f64 = 1.644_853_626_951;
 
 /// Fewer successful replicates than this and the intervals hold the
 /// structural misfit only (and say so in `replicates`).
