@@ -17,7 +17,9 @@ use serde::{Deserialize, Serialize};
 use super::accuracy::posterior_check;
 use super::auto::{self, Choice};
 use super::baseline::{self, Baseline};
-use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target};
+use super::improved::{
+    ImprovedParams, Processed, fit_improved, smoothed_target, smoothed_target_with,
+};
 use super::interval::{self, Crossing, IntervalParams, Intervals};
 use super::models::{
     Concrete, classic_prediction, fit_shifted, forecast_only, improved_prediction, predict,
@@ -521,9 +523,7 @@ pub fn forecast(
     // The whole-series model, fitted once: its prediction and what the
     // report says of it. The improved model's smoothed target serves its
     // diagnostics and the smoothed validation alike.
-    let target = (chosen == Concrete::Improved)
-        .then(|| smoothed_target(series, p))
-        .transpose()?;
+    let mut target = None;
     let (whole, a, b, positivity_shift, improved) = match chosen {
         Concrete::Classic => {
             let (gm, c) = fit_shifted(series)?;
@@ -532,9 +532,14 @@ pub fn forecast(
         }
         Concrete::Improved => {
             let fit = fit_improved(series, p, req.horizon)?;
-            let target = target.as_deref().unwrap_or_default();
+            // A window of the whole series has detected its anomalies.
+            let smoothed = target.insert(if fit.window == series.len() {
+                smoothed_target_with(series, &fit.processed.anomalies, p)?
+            } else {
+                smoothed_target(series, p)?
+            });
             let fit_vs_smoothed = FitAccuracy::of(
-                target.get(fit.fitted_from..).unwrap_or_default(),
+                smoothed.get(fit.fitted_from..).unwrap_or_default(),
                 fit.fitted.get(fit.fitted_from..).unwrap_or_default(),
                 req.intervals.block,
             )?;

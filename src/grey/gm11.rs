@@ -49,13 +49,18 @@ impl Gm11 {
                 got: n,
             });
         }
-        check_finite(parameter, x0)?;
-        if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| **v <= 0.0) {
-            return Err(GreyError::NonPositive {
-                parameter,
-                index,
-                value,
-            });
+        // One pass over valid input (bootstraps and rolling forecasts refit
+        // long series many times); invalid input gets the first
+        // non-finite value reported before the first non-positive one.
+        if !x0.iter().all(|v| v.is_finite() && *v > 0.0) {
+            check_finite(parameter, x0)?;
+            if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| **v <= 0.0) {
+                return Err(GreyError::NonPositive {
+                    parameter,
+                    index,
+                    value,
+                });
+            }
         }
         // Eq. 2 (1-AGO) and eq. 3 (background values z(k), k = 2..n), one
         // pass at a time: the running sum x1 is recomputed, not stored.

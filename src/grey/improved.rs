@@ -262,6 +262,17 @@ pub fn one_step_prediction(
 /// kept (the target follows the real level).
 pub fn smoothed_target(x: &[f64], p: &ImprovedParams) -> Result<Vec<f64>, GreyError> {
     let anomalies = detect_anomalies(x, &p.detect)?;
+    smoothed_target_with(x, &anomalies, p)
+}
+
+/// [`smoothed_target`] with the anomalies of `x` already detected, e.g. by
+/// [`fit_improved`] over a window that is the whole series: detection is
+/// the costliest step on long histories.
+pub fn smoothed_target_with(
+    x: &[f64],
+    anomalies: &Anomalies,
+    p: &ImprovedParams,
+) -> Result<Vec<f64>, GreyError> {
     let cleaned = repair_outliers(x, &anomalies.outliers);
     Ok(smooth_adaptive(&cleaned, &p.smooth)?.series)
 }

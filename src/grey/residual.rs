@@ -99,6 +99,36 @@ pub fn same_sign_tail_start(q: &[f64]) -> usize {
     start
 }
 
+/// The longest same-sign tail of the eq. 16 residuals of `gm` on `x0`
+/// (empty if the last residual is 0): the values of
+/// `ago_residuals(x0, gm)[same_sign_tail_start(..)..]`, bit for bit, with
+/// the fitted response evaluated only on the tail and the point before it.
+/// A rolling forecast refits a window of tens of thousands of points at
+/// every step, and the exponential of every point was most of its time.
+fn same_sign_tail(x0: &[f64], gm: &Gm11) -> Vec<f64> {
+    let mut acc = 0.0;
+    let x1: Vec<f64> = x0
+        .iter()
+        .map(|v| {
+            acc += v;
+            acc
+        })
+        .collect();
+    let mut tail = Vec::new();
+    let mut sign = None;
+    for (j, a) in x1.iter().enumerate().rev() {
+        let q = a - gm.cumulative(j + 1);
+        let positive = q > 0.0;
+        if q == 0.0 || sign.is_some_and(|s| s != positive) {
+            break;
+        }
+        sign = Some(positive);
+        tail.push(q);
+    }
+    tail.reverse();
+    tail
+}
+
 /// Fits the residual model of eqs. 16-17 on the same-sign tail of the
 /// residuals of `gm` on `x0`, if the tail has at least `min_tail` points.
 pub fn fit_residual(
@@ -106,17 +136,17 @@ pub fn fit_residual(
     gm: &Gm11,
     min_tail: usize,
 ) -> Result<ResidualCorrection, ResidualSkip> {
-    let q = ago_residuals(x0, gm);
-    let start = same_sign_tail_start(&q);
-    let tail_len = q.len() - start;
+    let q = same_sign_tail(x0, gm);
+    let tail_len = q.len();
     if tail_len < min_tail.max(MIN_TAIL) {
         return Err(ResidualSkip::NoSameSignTail {
             longest: tail_len,
             required: min_tail.max(MIN_TAIL),
         });
     }
-    let sign = if q[q.len() - 1] > 0.0 { 1.0 } else { -1.0 };
-    let magnitude: Vec<f64> = q[start..].iter().map(|v| v.abs()).collect();
+    let start = x0.len() - tail_len;
+    let sign = if q[tail_len - 1] > 0.0 { 1.0 } else { -1.0 };
+    let magnitude: Vec<f64> = q.iter().map(|v| v.abs()).collect();
     match Gm11::fit_named("residual tail", &magnitude) {
         Ok(tail) => Ok(ResidualCorrection {
             start_index: start + 1,
@@ -161,5 +191,29 @@ impl CorrectedGm {
     /// Corrected x̂(0)(k), 1-based k.
     pub fn value(&self, k: usize) -> f64 {
         self.gm.value(k) + self.correction.as_ref().map_or(0.0, |c| c.correction(k))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lazy_tail_is_the_tail_of_every_residual() {
+        // Series whose residual tails are long, short, whole and empty.
+        let series: Vec<Vec<f64>> = vec![
+            (0..200)
+                .map(|k| 3.0 + 0.01 * k as f64 + 0.2 * (k as f64 * 0.7).sin())
+                .collect(),
+            (0..60).map(|k| 2.0 * (0.02 * k as f64).exp()).collect(),
+            (0..40).map(|k| 1.0 + ((k * 7919) % 13) as f64).collect(),
+            vec![2.0; 12],
+        ];
+        for x in &series {
+            let gm = Gm11::fit(x).unwrap();
+            let q = ago_residuals(x, &gm);
+            let expected = &q[same_sign_tail_start(&q)..];
+            assert_eq!(same_sign_tail(x, &gm), expected);
+        }
     }
 }
