@@ -17,9 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::accuracy::posterior_check;
 use super::auto::{self, Choice};
 use super::baseline::{self, Baseline};
-use super::improved::{
-    ImprovedParams, Processed, fit_improved, smoothed_target, smoothed_target_with,
-};
+use super::improved::{ImprovedParams, Processed, fit_improved, smoothed_target_of};
 use super::interval::{self, Crossing, IntervalParams, Intervals};
 use super::models::{
     Concrete, classic_prediction, fit_shifted, forecast_only, improved_prediction, predict,
@@ -532,12 +530,7 @@ pub fn forecast(
         }
         Concrete::Improved => {
             let fit = fit_improved(series, p, req.horizon)?;
-            // A window of the whole series has detected its anomalies.
-            let smoothed = target.insert(if fit.window == series.len() {
-                smoothed_target_with(series, &fit.processed.anomalies, p)?
-            } else {
-                smoothed_target(series, p)?
-            });
+            let smoothed = target.insert(smoothed_target_of(&fit, series, p)?);
             let fit_vs_smoothed = FitAccuracy::of(
                 smoothed.get(fit.fitted_from..).unwrap_or_default(),
                 fit.fitted.get(fit.fitted_from..).unwrap_or_default(),

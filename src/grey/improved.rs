@@ -265,10 +265,22 @@ pub fn smoothed_target(x: &[f64], p: &ImprovedParams) -> Result<Vec<f64>, GreyEr
     smoothed_target_with(x, &anomalies, p)
 }
 
-/// [`smoothed_target`] with the anomalies of `x` already detected, e.g. by
-/// [`fit_improved`] over a window that is the whole series: detection is
-/// the costliest step on long histories.
-pub fn smoothed_target_with(
+/// [`smoothed_target`] of the series `x` that `fit` was fitted to. A fit
+/// whose window is the whole series has detected its anomalies already,
+/// and detection is the costliest step on long histories.
+pub fn smoothed_target_of(
+    fit: &ImprovedFit,
+    x: &[f64],
+    p: &ImprovedParams,
+) -> Result<Vec<f64>, GreyError> {
+    if fit.window == x.len() {
+        smoothed_target_with(x, &fit.processed.anomalies, p)
+    } else {
+        smoothed_target(x, p)
+    }
+}
+
+fn smoothed_target_with(
     x: &[f64],
     anomalies: &Anomalies,
     p: &ImprovedParams,

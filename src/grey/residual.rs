@@ -83,20 +83,7 @@ pub fn ago_residuals(x0: &[f64], gm: &Gm11) -> Vec<f64> {
 /// 0-based start of the longest tail of `q` whose values are all strictly
 /// of one sign (`q.len()` if the last value is 0).
 pub fn same_sign_tail_start(q: &[f64]) -> usize {
-    let Some(&last) = q.last() else { return 0 };
-    if last == 0.0 {
-        return q.len();
-    }
-    let positive = last > 0.0;
-    let mut start = q.len() - 1;
-    while start > 0 {
-        let v = q[start - 1];
-        if v == 0.0 || (v > 0.0) != positive {
-            break;
-        }
-        start -= 1;
-    }
-    start
+    q.len() - same_sign_run(q.iter().rev().copied()).len()
 }
 
 /// The longest same-sign tail of the eq. 16 residuals of `gm` on `x0`
@@ -114,19 +101,30 @@ fn same_sign_tail(x0: &[f64], gm: &Gm11) -> Vec<f64> {
             acc
         })
         .collect();
-    let mut tail = Vec::new();
+    let residuals = x1
+        .iter()
+        .enumerate()
+        .rev()
+        .map(|(j, a)| a - gm.cumulative(j + 1));
+    let mut tail = same_sign_run(residuals);
+    tail.reverse();
+    tail
+}
+
+/// The leading values of `values` that are all strictly of one sign,
+/// read lazily: nothing past the first change of sign (or zero) is asked for.
+fn same_sign_run(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut run = Vec::new();
     let mut sign = None;
-    for (j, a) in x1.iter().enumerate().rev() {
-        let q = a - gm.cumulative(j + 1);
+    for q in values {
         let positive = q > 0.0;
         if q == 0.0 || sign.is_some_and(|s| s != positive) {
             break;
         }
         sign = Some(positive);
-        tail.push(q);
+        run.push(q);
     }
-    tail.reverse();
-    tail
+    run
 }
 
 /// Fits the residual model of eqs. 16-17 on the same-sign tail of the
