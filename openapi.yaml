@@ -2384,7 +2384,7 @@ components:
         adev_lo: {type: array, items: {$ref: '#/components/schemas/NullableNumber'}, description: 'Lower 68.3 % bound, deg/h.'}
         adev_hi: {type: array, items: {$ref: '#/components/schemas/NullableNumber'}, description: 'Upper 68.3 % bound, deg/h.'}
         n_terms: {type: array, items: {type: integer, minimum: 0}}
-        alpha: {type: array, items: {type: integer, minimum: -2, maximum: 2}, description: Power-law noise exponent.}
+        alpha: {type: array, items: {type: integer, minimum: -2, maximum: 2}, description: 'Power-law noise exponent of the band at each tau (2 white PM, 1 flicker PM, 0 white FM, -1 flicker FM, -2 random-walk FM); see the report''s `noise_types`.'}
         edf: {type: array, items: {$ref: '#/components/schemas/NullableNumber'}, description: Equivalent degrees of freedom.}
         n_phase: {type: integer, minimum: 0}
     ReadOff:
@@ -2507,6 +2507,10 @@ components:
           additionalProperties: {type: string}
         frame_s: {type: number, exclusiveMinimum: 0, description: 'Frame length, s.'}
         step_s: {type: number, exclusiveMinimum: 0, description: 'Step between frame starts, s.'}
+        noise_types:
+          type: string
+          enum: [model, data]
+          description: 'Where the noise type (`alpha`), and so the EDF and 68.3 % band, of each tau of `allan` came from. model: the data''s type where at least 30 averages identify it (lag-1 autocorrelation); with fewer, the B1 ratio''s type if a term of the fitted model with that type holds at least 20 % of the AVAR there, else the type of the dominant term. data: the data''s type at every tau, as Stable32 reports it (`gyrocast analyze --noise-types data`). Uploads are analysed with model. Absent in analyses made before method version 6.'
         axes:
           type: array
           items: {$ref: '#/components/schemas/AxisReport'}

@@ -445,7 +445,9 @@ fn stable32_table(name: &str) -> Vec<(usize, f64, f64, f64)> {
 
 /// The published reference files through the command line, exactly as a
 /// user would feed them: bare columns of numbers, the OCXO's raw Hz (with
-/// its 1e7 offset) as a rate, PHASE.DAT as an accumulated angle.
+/// its 1e7 offset) as a rate, PHASE.DAT as an accumulated angle. With
+/// `--noise-types data` the bands take the noise type the data name at
+/// every tau, as Stable32 does.
 #[test]
 fn stable32_reference_files_through_the_cli() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/stable32");
@@ -472,7 +474,10 @@ fn stable32_reference_files_through_the_cli() {
             unit,
             "--taus",
             "octave",
+            "--noise-types",
+            "data",
         ]);
+        assert_eq!(report["noise_types"], "data");
         assert!(report["axes"][0]["frames"].as_array().unwrap().is_empty());
         assert!(report["warnings"][0].as_str().unwrap().contains("frame"));
         let allan = &report["axes"][0]["allan"];
@@ -506,4 +511,52 @@ fn stable32_reference_files_through_the_cli() {
             );
         }
     }
+}
+
+/// By default a band's noise type departs from the data's only where fewer
+/// than 30 averages named it and the fitted model does not support it. On
+/// the OCXO's longest taus (4-8 averages), Stable32's B1 ratio names white
+/// FM, a type the fitted model gives no share there.
+#[test]
+fn default_bands_depart_from_stable32_only_where_few_averages_named_the_type() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/stable32/ocxo_frequency.txt");
+    let run = |noise_types: &str| {
+        json_ok(&[
+            "analyze",
+            path_str(&path),
+            "--rate",
+            "1",
+            "--input",
+            "rate",
+            "--unit",
+            "deg/h",
+            "--taus",
+            "octave",
+            "--noise-types",
+            noise_types,
+        ])
+    };
+    let (model, data) = (run("model"), run("data"));
+    assert_eq!(model["noise_types"], "model");
+    let (a, b) = (&model["axes"][0]["allan"], &data["axes"][0]["allan"]);
+    assert_eq!(a["adev"], b["adev"]);
+    let n_phase = a["n_phase"].as_u64().unwrap();
+    let mut departed = Vec::new();
+    for (i, m) in a["m"].as_array().unwrap().iter().enumerate() {
+        let m = m.as_u64().unwrap();
+        if a["alpha"][i] == b["alpha"][i] {
+            assert_eq!(a["adev_lo"][i], b["adev_lo"][i], "m = {m}");
+            assert_eq!(a["adev_hi"][i], b["adev_hi"][i], "m = {m}");
+        } else {
+            assert!(
+                (n_phase - 1) / m < 30,
+                "m = {m}: {} averages",
+                (n_phase - 1) / m
+            );
+            departed.push((m, b["alpha"][i].as_i64().unwrap()));
+        }
+    }
+    assert!(departed.contains(&(2048, 0)), "{departed:?}");
+    assert!(departed.contains(&(4096, 0)), "{departed:?}");
 }

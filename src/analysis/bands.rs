@@ -3,18 +3,25 @@
 //! The curve's noise type at each tau comes from the data (lag-1
 //! autocorrelation, or the B1 ratio with fewer than 30 averaged points,
 //! as Stable32 does it). At the longest taus a handful of points can pass
-//! for flicker or white phase noise, whose EDF is ten times that of the
-//! gyro noise actually there: the band at tau = 502 s of a 30 min run
-//! shrank to +/-8 %. Where there are too few points for the lag-1 method
-//! ([`MIN_LAG1_POINTS`]) and the B1 ratio names a phase noise (white or
-//! flicker PM, alpha 2 or 1), the type is kept only when the fitted IEEE
-//! 952 model gives it a real share ([`PLAUSIBLE_SHARE`]) of the AVAR at
-//! that tau (only Q is white PM; no gyro term is flicker PM); otherwise
-//! the model's dominant term sets the type, and with it the EDF and the
-//! band. The frequency-noise types (alpha 0, -1, -2: N, B, K and R) the
-//! B1 ratio may name stand, as do all types with enough points for the
-//! lag-1 method: they are what Stable32 reports, and the CLI reproduces
-//! its tables (tests/cli.rs).
+//! for any type, and the type sets the EDF: flicker or white phase noise
+//! has ten times the EDF of the gyro noise actually there (the band at
+//! tau = 502 s of a 30 min run shrank to +/-8 %), and white FM named where
+//! rate random walk holds most of the AVAR has twice its EDF (8.6 against
+//! 4.4 at 1000 s of a 2 h MEMS run). Where there are too few points for
+//! the lag-1 method ([`MIN_LAG1_POINTS`]), the named type is kept only when
+//! a term of the fitted IEEE 952 model with that type has a real share
+//! ([`PLAUSIBLE_SHARE`]) of the AVAR at that tau (only Q is white PM; no
+//! gyro term is flicker PM); otherwise the model's dominant term sets the
+//! type, and with it the EDF and the band. Types the model supports
+//! stand, as do all types with enough points for the lag-1 method: they
+//! are what Stable32 reports. [`NoiseTypes::Data`] keeps every type the
+//! data name, as Stable32 does; with it the CLI reproduces Stable32's
+//! tables (tests/cli.rs).
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::Serialize;
 
 use crate::allan::{AllanCurve, CONFIDENCE_68, MIN_LAG1_POINTS, chi2_bounds, greenhall_edf};
 use crate::fit::weighting::alpha;
@@ -24,14 +31,62 @@ use crate::fit::{Term, model};
 /// there.
 pub const PLAUSIBLE_SHARE: f64 = 0.2;
 
+/// Where the noise type of each tau's band comes from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseTypes {
+    /// The data's type where enough points identify it, else the type the
+    /// fitted model supports ([`restrict_to_model`]).
+    #[default]
+    Model,
+    /// The data's type at every tau, as Stable32 reports it.
+    Data,
+}
+
+impl NoiseTypes {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NoiseTypes::Model => "model",
+            NoiseTypes::Data => "data",
+        }
+    }
+}
+
+impl fmt::Display for NoiseTypes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A noise-type rule other than `model` or `data`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("noise types '{given}': expected 'model' or 'data'")]
+pub struct UnknownNoiseTypes {
+    pub given: String,
+}
+
+impl FromStr for NoiseTypes {
+    type Err = UnknownNoiseTypes;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "model" => Ok(NoiseTypes::Model),
+            "data" => Ok(NoiseTypes::Data),
+            _ => Err(UnknownNoiseTypes {
+                given: s.to_string(),
+            }),
+        }
+    }
+}
+
 /// Re-derives the noise type, EDF and bounds at each tau where too few
-/// points named a phase noise that the fitted model `x` (squared internal
+/// points named a noise type that the fitted model `x` (squared internal
 /// coefficients) does not support. Returns how many taus changed.
 pub(super) fn restrict_to_model(curve: &mut AllanCurve, x: &[f64; 5]) -> usize {
     let mut changed = 0;
     for i in 0..curve.tau_s.len() {
         let enough_points = curve.n_phase.saturating_sub(1) / curve.m[i].max(1) >= MIN_LAG1_POINTS;
-        if enough_points || curve.alpha[i] <= 0 {
+        if enough_points {
             continue;
         }
         let tau = curve.tau_s[i];
@@ -67,6 +122,7 @@ pub(super) fn restrict_to_model(curve: &mut AllanCurve, x: &[f64; 5]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fit::Coefficients;
 
     #[test]
     fn flicker_phase_at_long_tau_gives_way_to_the_dominant_rate_random_walk() {
@@ -103,5 +159,48 @@ mod tests {
         assert!(curve.adev_hi[0] - curve.adev_lo[0] > 3.0 * (hi - lo));
         // A type the model supports is kept.
         assert_eq!(restrict_to_model(&mut curve, &x), 0);
+    }
+
+    #[test]
+    fn white_fm_named_where_rate_random_walk_dominates_gives_way_to_it() {
+        // 2 h at 100 Hz, MEMS-like N 2.4 deg/sqrt(h), B 35 deg/h and
+        // K 90 deg/h/sqrt(h): at 1000 s K holds most of the AVAR, yet 7
+        // averaged points may pass for white FM.
+        let n_phase = 720_001;
+        let m = 100_000;
+        let tau = 1000.0;
+        let c = Coefficients::from_array([0.0, 2.4, 35.0, 90.0, 0.0]);
+        let x = model::squared_internal(&c);
+        let parts = Term::ALL.map(|t| x[t.index()] * model::basis(t, tau));
+        let total: f64 = parts.iter().sum();
+        assert!(parts[Term::K.index()] > 0.5 * total);
+        assert!(parts[Term::N.index()] < PLAUSIBLE_SHARE * total);
+        let dev = total.sqrt();
+        let edf_wfm = greenhall_edf(0, 2, m, n_phase, true, false);
+        let (lo, hi) = chi2_bounds(dev, edf_wfm, CONFIDENCE_68);
+        let mut curve = AllanCurve {
+            tau_s: vec![tau],
+            m: vec![m],
+            adev: vec![dev],
+            adev_lo: vec![lo],
+            adev_hi: vec![hi],
+            n_terms: vec![1],
+            alpha: vec![0],
+            edf: vec![edf_wfm],
+            n_phase,
+        };
+        assert_eq!(restrict_to_model(&mut curve, &x), 1);
+        assert_eq!(curve.alpha, [alpha(Term::K)]);
+        let edf_rwfm = greenhall_edf(-2, 2, m, n_phase, true, false);
+        assert_eq!(curve.edf, [edf_rwfm]);
+        assert!(edf_rwfm < 0.75 * edf_wfm, "{edf_rwfm} vs {edf_wfm}");
+        assert!(curve.adev_hi[0] - curve.adev_lo[0] > 1.2 * (hi - lo));
+
+        // Flicker FM, which B supports at a real share, stands.
+        let share_b = parts[Term::B.index()] / total;
+        assert!(share_b >= PLAUSIBLE_SHARE, "{share_b}");
+        curve.alpha = vec![-1];
+        assert_eq!(restrict_to_model(&mut curve, &x), 0);
+        assert_eq!(curve.alpha, [-1]);
     }
 }

@@ -36,7 +36,12 @@ use serde::Serialize;
 ///   goodness-of-fit test may be fitted with a first-order low-pass output
 ///   filter on the white-noise term (`fit::output_filter`), reported in
 ///   `fit.output_filter`.
-pub const METHOD_VERSION: u32 = 5;
+/// - 6: the whole-run curve's 68.3 % bands: where fewer than 30 averages
+///   named a noise type that the fitted model gives no real share of the
+///   AVAR, frequency-noise types too (white FM named where rate random walk
+///   dominates), the model's dominant term sets the type and the EDF
+///   (`analysis::bands`); coefficients are as in 5.
+pub const METHOD_VERSION: u32 = 6;
 
 /// The method as an analysis report names it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -19,6 +19,7 @@ use crate::allan::{self, AllanCurve, AllanError, Series, TauSpec};
 use crate::fit::{self, FitError, FitInput, FitParams, FitReport};
 use crate::recording::{Recording, Signal};
 
+pub use bands::{NoiseTypes, UnknownNoiseTypes};
 pub use frames::{
     Frame, FrameLayout, MAX_FRAMES, MAX_JOB_FRAMES, MIN_FRAME_SAMPLES, StepBelowSample,
     TooManyFrames, frames, layout,
@@ -38,6 +39,9 @@ pub struct AnalysisParams {
     /// Tau grid of the printed whole-run curve (fits use the default grid).
     pub taus: TauSpec,
     pub fit: FitParams,
+    /// Where the noise type, and so the band, of each printed tau comes
+    /// from.
+    pub noise_types: NoiseTypes,
     /// Whether frames that cannot be laid (a frame too short for the
     /// sample rate, or longer than the recording) are an error. When not,
     /// the report has no frames and says why in `warnings`.
@@ -54,6 +58,7 @@ impl Default for AnalysisParams {
             step_s: None,
             taus: TauSpec::default(),
             fit: FitParams::default(),
+            noise_types: NoiseTypes::default(),
             require_frames: true,
         }
     }
@@ -280,7 +285,9 @@ fn run_task(
                 .map_err(allan_err)?;
                 allan::oadev_curve(series, tau0, &ms).map_err(allan_err)?
             };
-            bands::restrict_to_model(&mut curve, &fit.model_x);
+            if params.noise_types == NoiseTypes::Model {
+                bands::restrict_to_model(&mut curve, &fit.model_x);
+            }
             Outcome::Whole(Box::new((curve, fit)))
         }
     })

@@ -79,6 +79,8 @@ pub struct AnalysisReport {
     pub labels: serde_json::Map<String, serde_json::Value>,
     pub frame_s: f64,
     pub step_s: f64,
+    /// Where the noise type of each band of `allan` came from.
+    pub noise_types: super::NoiseTypes,
     pub axes: Vec<AxisReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub timing: Option<TimingReport>,
@@ -185,6 +187,7 @@ impl AnalysisReport {
                 .collect(),
             frame_s: params.frame_s,
             step_s: params.step_s.unwrap_or(params.frame_s),
+            noise_types: params.noise_types,
             axes,
             timing: rec.timing.clone(),
             warnings,

@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{CliError, input, print_json, progress};
 use crate::allan::TauSpec;
-use crate::analysis::{self, AnalysisParams, AnalysisReport};
+use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
 use crate::recording::{Format, InputKind, Recording, RecordingOptions, Unit};
 
@@ -43,12 +43,22 @@ pub struct AnalyzeArgs {
     /// Tau grid: octave, decade, log:N (N points per decade) or a comma-separated list of seconds [default: log:10].
     #[arg(long, value_parser = parse_taus)]
     pub taus: Option<TauSpec>,
+    /// Noise type of each tau's 68.3 % band: model (the data's where at
+    /// least 30 averages identify it, else one the fitted model supports) or
+    /// data (the data's at every tau, as Stable32 does).
+    #[arg(long, value_parser = parse_noise_types, default_value = "model")]
+    pub noise_types: NoiseTypes,
     /// Also write the whole-run Allan chart (SVG) of one axis to this file.
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// The axis charted by --plot [default: the first].
     #[arg(long, requires = "plot")]
     pub plot_axis: Option<String>,
+}
+
+fn parse_noise_types(s: &str) -> Result<NoiseTypes, String> {
+    s.parse()
+        .map_err(|e: analysis::UnknownNoiseTypes| e.to_string())
 }
 
 fn parse_kind(s: &str) -> Result<InputKind, String> {
@@ -96,6 +106,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         frame_s: args.frame_s.unwrap_or(analysis::DEFAULT_FRAME_S),
         step_s: args.step_s,
         taus: args.taus.clone().unwrap_or_default(),
+        noise_types: args.noise_types,
         require_frames: args.frame_s.is_some(),
         ..AnalysisParams::default()
     };
