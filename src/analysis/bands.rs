@@ -124,6 +124,24 @@ mod tests {
     use super::*;
     use crate::fit::Coefficients;
 
+    /// A one-point curve whose band has the EDF of noise type `alpha`, as
+    /// the data's identification would leave it.
+    fn one_point(tau: f64, m: usize, n_phase: usize, dev: f64, alpha: i32) -> AllanCurve {
+        let edf = greenhall_edf(alpha, 2, m, n_phase, true, false);
+        let (lo, hi) = chi2_bounds(dev, edf, CONFIDENCE_68);
+        AllanCurve {
+            tau_s: vec![tau],
+            m: vec![m],
+            adev: vec![dev],
+            adev_lo: vec![lo],
+            adev_hi: vec![hi],
+            n_terms: vec![1],
+            alpha: vec![alpha],
+            edf: vec![edf],
+            n_phase,
+        }
+    }
+
     #[test]
     fn flicker_phase_at_long_tau_gives_way_to_the_dominant_rate_random_walk() {
         // N and K only: at 500 s of a 1800 s run K dominates.
@@ -136,19 +154,8 @@ mod tests {
         let tau = m as f64 * tau0;
         let dev = (x[1] * model::basis(Term::N, tau) + x[3] * model::basis(Term::K, tau)).sqrt();
         let alpha_fpm = 1;
-        let edf_fpm = greenhall_edf(alpha_fpm, 2, m, n_phase, true, false);
-        let (lo, hi) = chi2_bounds(dev, edf_fpm, CONFIDENCE_68);
-        let mut curve = AllanCurve {
-            tau_s: vec![tau],
-            m: vec![m],
-            adev: vec![dev],
-            adev_lo: vec![lo],
-            adev_hi: vec![hi],
-            n_terms: vec![1],
-            alpha: vec![alpha_fpm],
-            edf: vec![edf_fpm],
-            n_phase,
-        };
+        let mut curve = one_point(tau, m, n_phase, dev, alpha_fpm);
+        let (edf_fpm, lo, hi) = (curve.edf[0], curve.adev_lo[0], curve.adev_hi[0]);
         assert_eq!(restrict_to_model(&mut curve, &x), 1);
         assert_eq!(curve.alpha, [alpha(Term::K)]);
         assert!(
@@ -175,20 +182,8 @@ mod tests {
         let total: f64 = parts.iter().sum();
         assert!(parts[Term::K.index()] > 0.5 * total);
         assert!(parts[Term::N.index()] < PLAUSIBLE_SHARE * total);
-        let dev = total.sqrt();
-        let edf_wfm = greenhall_edf(0, 2, m, n_phase, true, false);
-        let (lo, hi) = chi2_bounds(dev, edf_wfm, CONFIDENCE_68);
-        let mut curve = AllanCurve {
-            tau_s: vec![tau],
-            m: vec![m],
-            adev: vec![dev],
-            adev_lo: vec![lo],
-            adev_hi: vec![hi],
-            n_terms: vec![1],
-            alpha: vec![0],
-            edf: vec![edf_wfm],
-            n_phase,
-        };
+        let mut curve = one_point(tau, m, n_phase, total.sqrt(), 0);
+        let (edf_wfm, lo, hi) = (curve.edf[0], curve.adev_lo[0], curve.adev_hi[0]);
         assert_eq!(restrict_to_model(&mut curve, &x), 1);
         assert_eq!(curve.alpha, [alpha(Term::K)]);
         let edf_rwfm = greenhall_edf(-2, 2, m, n_phase, true, false);
