@@ -41,13 +41,15 @@ REGIMES = {
 TAU_MIN, TAU_MAX = 0.1, 1000.0
 
 
-def analyse(binary, extra, seed, workdir):
+def analyse(binary, extra, seed, workdir, analyse_extra=()):
+    """Simulates record `seed` with the regime's `extra` arguments and
+    returns `gyrocast analyze`'s report (with `analyse_extra` arguments)."""
     path = os.path.join(workdir, f"sim_{seed}.f64")
     common = ["--rate", "100", "--format", "f64le", "--input", "rate", "--unit", "deg/s"]
     sim = [binary, "simulate", "--out", path, "--duration-s", "7200", "--seed", str(7 * seed)]
     sim += common + [f"--{t.lower()}={v}" for t, v in TRUTH.items()] + extra
     subprocess.run(sim, check=True, capture_output=True)
-    out = subprocess.run([binary, "analyze", path, "--axes", "3"] + common, check=True,
+    out = subprocess.run([binary, "analyze", path, "--axes", "3"] + common + list(analyse_extra), check=True,
                          capture_output=True).stdout
     os.remove(path)
     return json.loads(out)
