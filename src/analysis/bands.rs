@@ -6,8 +6,9 @@
 //! for any type, and the type sets the EDF: flicker or white phase noise
 //! has ten times the EDF of the gyro noise actually there (the band at
 //! tau = 502 s of a 30 min run shrank to +/-8 %), and white FM named where
-//! rate random walk holds most of the AVAR has twice its EDF (8.6 against
-//! 4.4 at 1000 s of a 2 h MEMS run). Where there are too few points for
+//! rate random walk holds most of the AVAR has 1.7 times its EDF (8.6
+//! against 5.2 at 1000 s of a 2 h, 100 Hz MEMS run;
+//! scripts/reference/band_coverage.py). Where there are too few points for
 //! the lag-1 method ([`MIN_LAG1_POINTS`]), the named type is kept only when
 //! a term of the fitted IEEE 952 model with that type has a real share
 //! ([`PLAUSIBLE_SHARE`]) of the AVAR at that tau (only Q is white PM; no
