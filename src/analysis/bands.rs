@@ -19,7 +19,6 @@
 //! data name, as Stable32 does; with it the CLI reproduces Stable32's
 //! tables (tests/cli.rs).
 
-use std::fmt;
 use std::str::FromStr;
 
 use serde::Serialize;
@@ -42,21 +41,6 @@ pub enum NoiseTypes {
     Model,
     /// The data's type at every tau, as Stable32 reports it.
     Data,
-}
-
-impl NoiseTypes {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            NoiseTypes::Model => "model",
-            NoiseTypes::Data => "data",
-        }
-    }
-}
-
-impl fmt::Display for NoiseTypes {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
 }
 
 /// A noise-type rule other than `model` or `data`.
