@@ -49,4 +49,7 @@ pub enum CliError {
     },
     #[error("writing output: {0}")]
     Output(String),
+    /// `migrate-db` refused or failed; the message names the table.
+    #[error("migrate-db: {0}")]
+    Copy(#[from] crate::storage::CopyError),
 }

@@ -8,11 +8,13 @@ mod error;
 mod forecast;
 mod input;
 mod keys;
+mod migrate_db;
 mod progress;
 mod serve;
 mod simulate;
 mod upload;
 mod webhook_secret;
+mod worker;
 
 use clap::{Parser, Subcommand};
 
@@ -49,6 +51,10 @@ pub enum Command {
     Upload(upload::UploadArgs),
     /// Print the webhook signing secret kept in the database (generating it if absent).
     WebhookSecret(webhook_secret::WebhookSecretArgs),
+    /// Analyse queued jobs of a PostgreSQL database shared with API nodes (no HTTP).
+    Worker(worker::WorkerArgs),
+    /// Copy a SQLite database into an empty PostgreSQL one, then verify counts and a frames checksum.
+    MigrateDb(migrate_db::MigrateDbArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -63,6 +69,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Keys(args)) => keys::run(&args),
         Some(Command::Upload(args)) => upload::run(&args),
         Some(Command::WebhookSecret(args)) => webhook_secret::run(&args),
+        Some(Command::MigrateDb(args)) => migrate_db::run(&args),
+        Some(Command::Worker(args)) => worker::run(&args),
     }
 }
 

@@ -15,7 +15,8 @@ pub struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "GYROCAST_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: String,
-    /// SQLite database URL; the file is created if missing.
+    /// Database URL: a SQLite file (created if missing), or
+    /// postgres://... shared with other API nodes and `gyrocast worker`s.
     #[arg(long, env = "GYROCAST_DB", default_value = "sqlite://gyrocast.db")]
     pub db: String,
     /// Analysis threads (and jobs run at once) [default: all cores]; 0 runs
@@ -118,28 +119,13 @@ impl Default for ServeArgs {
 
 impl ServeArgs {
     pub fn config(&self) -> Result<ServeConfig, CliError> {
-        if !(self.lease_s.is_finite() && self.lease_s >= 0.5) {
-            return Err(CliError::Flag {
-                flag: "lease-s",
-                message: format!("must be at least 0.5 s, got {}", self.lease_s),
-            });
-        }
+        let lease = lease(self.lease_s)?;
         if self.max_attempts < 1 {
             return Err(CliError::Flag {
                 flag: "max-attempts",
                 message: "must be at least 1".into(),
             });
         }
-        let seconds = |flag: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.1 {
-                Ok(Duration::from_secs_f64(v))
-            } else {
-                Err(CliError::Flag {
-                    flag,
-                    message: format!("must be at least 0.1 s, got {v}"),
-                })
-            }
-        };
         if self.max_connections == 0 {
             return Err(CliError::Flag {
                 flag: "max-connections",
@@ -194,7 +180,7 @@ impl ServeArgs {
             db: self.db.clone(),
             workers: self.workers.unwrap_or(defaults.workers),
             max_body_bytes: self.max_body_mib.saturating_mul(1024 * 1024),
-            lease: Duration::from_secs_f64(self.lease_s),
+            lease,
             max_attempts: self.max_attempts,
             max_queue: self.max_queue,
             shutdown_grace: seconds("shutdown-grace-s", self.shutdown_grace_s)?,
@@ -216,6 +202,30 @@ impl ServeArgs {
             allowed_hosts,
             webhook_allow,
             webhook_ca: self.webhook_ca.clone(),
+        })
+    }
+}
+
+/// A duration flag of at least 0.1 s.
+pub(super) fn seconds(flag: &'static str, v: f64) -> Result<Duration, CliError> {
+    if v.is_finite() && v >= 0.1 {
+        Ok(Duration::from_secs_f64(v))
+    } else {
+        Err(CliError::Flag {
+            flag,
+            message: format!("must be at least 0.1 s, got {v}"),
+        })
+    }
+}
+
+/// `--lease-s`: at least 0.5 s, so that three heartbeats fit in a lease.
+pub(super) fn lease(v: f64) -> Result<Duration, CliError> {
+    if v.is_finite() && v >= 0.5 {
+        Ok(Duration::from_secs_f64(v))
+    } else {
+        Err(CliError::Flag {
+            flag: "lease-s",
+            message: format!("must be at least 0.5 s, got {v}"),
         })
     }
 }
@@ -242,7 +252,7 @@ pub fn run(args: &ServeArgs) -> Result<(), CliError> {
     })
 }
 
-fn init_logging(json: bool) {
+pub(super) fn init_logging(json: bool) {
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_env("GYROCAST_LOG")
         .unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn"));

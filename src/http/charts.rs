@@ -56,7 +56,7 @@ where
     let id = parse_id("id", &id)?;
     let query = Q::parse(raw.as_deref())?;
     let key = format!("{kind}/{id}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.generation();
+    let generation = state.store.generation().await?;
     let cache = state.cache.clone();
     cached(
         &cache,
@@ -123,7 +123,7 @@ pub async fn forecast(
 ) -> Result<Response, ApiError> {
     let query = ForecastChartQuery::parse(raw.as_deref())?;
     let key = format!("forecast.svg/{serial}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.serial_generation(&serial);
+    let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
     cached(
         &cache,

@@ -106,7 +106,7 @@ pub async fn coefficients(
         raw.as_deref().unwrap_or("")
     );
     let filename = history_filename(&serial, &query);
-    let generation = state.store.serial_generation(&serial);
+    let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
     let content_type = match rep {
         Representation::Json => JSON,
@@ -195,7 +195,7 @@ pub async fn forecast(
 ) -> Result<Response, ApiError> {
     let query = ForecastQuery::parse(raw.as_deref())?;
     let key = format!("forecast/{serial}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.serial_generation(&serial);
+    let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
     cached(&cache, key, generation, JSON, || async move {
         let f = forecast::forecast(&state.store, &serial, &query).await?;

@@ -5,6 +5,7 @@
 //! within a bounded time.
 
 mod connections;
+mod worker_node;
 
 use std::fs::File;
 use std::net::SocketAddr;
@@ -23,7 +24,9 @@ use crate::storage::{Store, StoreError};
 use crate::webhook::{AllowEntry, Backoff, WebhookPolicy};
 use crate::worker::{self, DeliveryConfig, Senders, WorkerConfig};
 
+pub use crate::storage::database_path;
 pub use connections::ConnectionLimits;
+pub use worker_node::{WorkerNodeConfig, run_worker_node};
 
 /// Everything `gyrocast serve` can be told.
 #[derive(Debug, Clone)]
@@ -163,26 +166,13 @@ pub struct Application {
 }
 
 /// Owner name on this process's leases: unique per start.
-fn owner_name() -> String {
+pub(crate) fn owner_name() -> String {
     format!("{}-{}", std::process::id(), crate::storage::now_us())
-}
-
-/// The file behind a SQLite URL, or `None` for an in-memory database.
-pub fn database_path(url: &str) -> Option<String> {
-    let rest = url
-        .strip_prefix("sqlite://")
-        .or_else(|| url.strip_prefix("sqlite:"))
-        .unwrap_or(url);
-    let path = rest.split('?').next().unwrap_or("");
-    if path.is_empty() || path == ":memory:" {
-        None
-    } else {
-        Some(path.to_string())
-    }
 }
 
 impl Application {
     pub async fn build(config: ServeConfig) -> Result<Self, ServerError> {
+        let owner = owner_name();
         let lock = match database_path(&config.db) {
             Some(path) => Some(take_lock(&path)?),
             None => None,
@@ -192,7 +182,9 @@ impl Application {
         // running was cut short by a crash and can be retried at once.
         if store.is_read_only() {
             tracing::warn!("the database is read-only: reads work, uploads and jobs answer 503");
-        } else {
+        } else if store.backend() == crate::storage::Backend::Sqlite {
+            // On PostgreSQL other nodes' workers may be running jobs right
+            // now; a job whose worker died comes back when its lease ends.
             let recovered = store.recover_orphans(MAX_INTERRUPTIONS).await?;
             if recovered > 0 {
                 tracing::info!(jobs = recovered, "recovered jobs interrupted by a crash");
@@ -253,6 +245,8 @@ impl Application {
                 concurrency: WEBHOOK_CONCURRENCY,
                 per_target: WEBHOOK_PER_TARGET,
                 senders,
+                owner: owner.clone(),
+                lease: config.webhook_timeout * 2 + Duration::from_secs(30),
             })
         };
         let pool = rayon::ThreadPoolBuilder::new()
@@ -291,7 +285,7 @@ impl Application {
             worker: WorkerConfig {
                 concurrency: config.workers,
                 lease: config.lease,
-                owner: owner_name(),
+                owner,
             },
             grace: config.shutdown_grace,
             connections: config.connections,
@@ -373,7 +367,7 @@ impl Application {
 /// wants it, so a GET is answered promptly while every core analyses. No
 /// privilege is needed to lower one's own priority; where it fails (or on
 /// other systems) they stay at normal priority.
-fn lower_thread_priority() {
+pub(crate) fn lower_thread_priority() {
     #[cfg(target_os = "linux")]
     // SAFETY: sched_setscheduler reads the param struct we pass by
     // reference and nothing else; pid 0 is the calling thread.
@@ -385,7 +379,9 @@ fn lower_thread_priority() {
     }
 }
 
-fn take_lock(db_path: &str) -> Result<File, ServerError> {
+/// Takes the instance lock of the SQLite file `db_path` (`<db>.lock`),
+/// which one gyrocast process at a time may hold.
+pub fn take_lock(db_path: &str) -> Result<File, ServerError> {
     let path = format!("{db_path}.lock");
     let file = File::options()
         .create(true)

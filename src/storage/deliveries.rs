@@ -5,13 +5,14 @@
 //! and the next retry. Also the deployment's webhook secret, kept in
 //! `settings`.
 
-use sqlx::{Row, Sqlite, Transaction};
+use sqlx::{Any, Row, Transaction};
 
 use super::records::error_of;
-use super::{Store, StoreError, now_us};
+use super::{Backend, Store, StoreError, now_us};
 use crate::analysis::StoredReport;
 use crate::job::JobStatus;
 use crate::webhook::{self, JobOutcome};
+use sqlx::AssertSqlSafe;
 
 /// A delivery waiting to be sent.
 #[derive(Debug, Clone)]
@@ -72,12 +73,12 @@ type AttemptRow = (i64, Option<i64>, Option<String>, i64, Option<String>);
 /// has a callback URL (once per job). Call inside the transaction that
 /// made the job final.
 pub(super) async fn enqueue_delivery(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Transaction<'_, Any>,
     job_id: i64,
 ) -> Result<(), StoreError> {
     let row = sqlx::query(
         "SELECT j.id, j.run_id, r.serial, j.status, j.attempts, j.error_json, j.finished_us, \
-         j.callback_url, r.analysis_json FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = ?1",
+         j.callback_url, r.analysis_json FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = $1",
     )
     .bind(job_id)
     .fetch_optional(&mut **tx)
@@ -117,7 +118,7 @@ pub(super) async fn enqueue_delivery(
     let target = target_of_text(&url);
     sqlx::query(
         "INSERT INTO deliveries (delivery_id, job_id, url, event, body, state, next_attempt_us, created_us, target) \
-         VALUES (?1, ?2, ?3, ?4, ?5, 'pending', ?6, ?6, ?7) ON CONFLICT(job_id, event) DO NOTHING",
+         VALUES ($1, $2, $3, $4, $5, 'pending', $6, $6, $7) ON CONFLICT(job_id, event) DO NOTHING",
     )
     .bind(delivery_id)
     .bind(job_id)
@@ -167,18 +168,13 @@ impl BusyDeliveries {
 
 /// The condition "pending and not busy", with the ids and targets of
 /// [`BusyDeliveries`] bound as two JSON arrays (so the statement is the
-/// same whatever their size): `?2` and `?3` in `due_deliveries`, `?1` and
-/// `?2` in `next_due_us`.
-macro_rules! pending_not_busy {
-    ($ids:literal, $targets:literal) => {
-        concat!(
-            "state = 'pending' AND id NOT IN (SELECT value FROM json_each(",
-            $ids,
-            ")) AND (target IS NULL OR target NOT IN (SELECT value FROM json_each(",
-            $targets,
-            ")))"
-        )
-    };
+/// same whatever their size) at the placeholders `ids` and `targets`.
+fn pending_not_busy(backend: Backend, ids: &str, targets: &str) -> String {
+    format!(
+        "state = 'pending' AND id NOT IN ({}) AND (target IS NULL OR target NOT IN ({}))",
+        backend.json_integers(ids),
+        backend.json_strings(targets)
+    )
 }
 
 /// `d<job>-<random hex>`: unique, and the same on every retry.
@@ -193,52 +189,94 @@ fn new_delivery_id(job_id: i64, now: i64) -> String {
 }
 
 impl Store {
-    /// Pending deliveries due by `now_us`, oldest due first, passing
-    /// over the `busy` ones.
-    pub async fn due_deliveries(
+    /// Claims up to `limit` pending deliveries due by `now_us` for `owner`
+    /// until `lease_until_us`, oldest due first, passing over the `busy`
+    /// ones and those another node holds. Several nodes may send
+    /// deliveries at once (PostgreSQL); each attempt is then made by the
+    /// one that claimed it. A lease that runs out (its node died before
+    /// recording the attempt) frees the delivery again.
+    pub async fn claim_deliveries(
         &self,
+        owner: &str,
         now_us: i64,
+        lease_until_us: i64,
         limit: i64,
         busy: &BusyDeliveries,
     ) -> Result<Vec<DueDelivery>, StoreError> {
         let (ids, targets) = busy.json();
-        let rows = sqlx::query(concat!(
-            "SELECT id, delivery_id, url, target, event, body, attempts FROM deliveries WHERE ",
-            pending_not_busy!("?2", "?3"),
-            " AND next_attempt_us <= ?1 ORDER BY next_attempt_us, id LIMIT ?4"
-        ))
+        let skip_locked = match self.backend {
+            Backend::Sqlite => "",
+            Backend::Postgres => " FOR UPDATE SKIP LOCKED",
+        };
+        let rows = sqlx::query(AssertSqlSafe(format!(
+            "UPDATE deliveries SET lease_owner = $5, lease_until_us = $6 WHERE id IN ( \
+               SELECT id FROM deliveries WHERE {} AND next_attempt_us <= $1 \
+               AND (lease_until_us IS NULL OR lease_until_us < $1) \
+               ORDER BY next_attempt_us, id LIMIT $4{skip_locked}) \
+             RETURNING id, delivery_id, url, target, event, body, attempts, next_attempt_us",
+            pending_not_busy(self.backend, "$2", "$3")
+        )))
         .bind(now_us)
         .bind(ids)
         .bind(targets)
         .bind(limit)
-        .fetch_all(&self.reads)
+        .bind(owner)
+        .bind(lease_until_us)
+        .fetch_all(&self.pool)
         .await?;
-        rows.iter()
+        let mut due = rows
+            .iter()
             .map(|r| {
                 let url: String = r.try_get("url")?;
                 let target = r
                     .try_get::<Option<String>, _>("target")?
                     .unwrap_or_else(|| target_of_text(&url));
-                Ok(DueDelivery {
-                    id: r.try_get("id")?,
-                    delivery_id: r.try_get("delivery_id")?,
-                    url,
-                    target,
-                    event: r.try_get("event")?,
-                    body: r.try_get("body")?,
-                    attempts: r.try_get("attempts")?,
-                })
+                let next: i64 = r.try_get("next_attempt_us")?;
+                Ok((
+                    next,
+                    DueDelivery {
+                        id: r.try_get("id")?,
+                        delivery_id: r.try_get("delivery_id")?,
+                        url,
+                        target,
+                        event: r.try_get("event")?,
+                        body: r.try_get("body")?,
+                        attempts: r.try_get("attempts")?,
+                    },
+                ))
             })
-            .collect()
+            .collect::<Result<Vec<_>, StoreError>>()?;
+        // RETURNING keeps no order.
+        due.sort_by_key(|(next, d)| (*next, d.id));
+        Ok(due.into_iter().map(|(_, d)| d).collect())
+    }
+
+    /// Hands back `owner`'s claimed deliveries unsent: all of them
+    /// (shutdown), or the one `only` (claimed, then passed over).
+    pub async fn release_deliveries(
+        &self,
+        owner: &str,
+        only: Option<i64>,
+    ) -> Result<u64, StoreError> {
+        let done = sqlx::query(
+            "UPDATE deliveries SET lease_owner = NULL, lease_until_us = NULL \
+             WHERE lease_owner = $1 AND state = 'pending' AND ($2 IS NULL OR id = $2)",
+        )
+        .bind(owner)
+        .bind(only)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected())
     }
 
     /// When the next pending delivery not `busy` is due, microseconds.
     pub async fn next_due_us(&self, busy: &BusyDeliveries) -> Result<Option<i64>, StoreError> {
         let (ids, targets) = busy.json();
-        Ok(sqlx::query_scalar(concat!(
-            "SELECT MIN(next_attempt_us) FROM deliveries WHERE ",
-            pending_not_busy!("?1", "?2")
-        ))
+        Ok(sqlx::query_scalar(AssertSqlSafe(format!(
+            "SELECT MIN(CASE WHEN lease_until_us > next_attempt_us THEN lease_until_us \
+             ELSE next_attempt_us END) FROM deliveries WHERE {}",
+            pending_not_busy(self.backend, "$1", "$2")
+        )))
         .bind(ids)
         .bind(targets)
         .fetch_one(&self.reads)
@@ -255,7 +293,7 @@ impl Store {
         .await?;
         let mut tx = self.pool.begin().await?;
         for (id, url) in &rows {
-            sqlx::query("UPDATE deliveries SET target = ?1 WHERE id = ?2")
+            sqlx::query("UPDATE deliveries SET target = $1 WHERE id = $2")
                 .bind(target_of_text(url))
                 .bind(id)
                 .execute(&mut *tx)
@@ -273,14 +311,14 @@ impl Store {
     ) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
         let attempt: i64 = sqlx::query_scalar(
-            "UPDATE deliveries SET attempts = attempts + 1 WHERE id = ?1 RETURNING attempts",
+            "UPDATE deliveries SET attempts = attempts + 1 WHERE id = $1 RETURNING attempts",
         )
         .bind(delivery)
         .fetch_one(&mut *tx)
         .await?;
         sqlx::query(
             "INSERT INTO delivery_attempts (delivery_id, attempt, at_us, http_status, error, duration_ms, class) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+             VALUES ($1, $2, $3, $4, $5, $6, $7)",
         )
         .bind(delivery)
         .bind(attempt)
@@ -297,8 +335,8 @@ impl Store {
             (false, None) => ("failed", None, Some(now_us())),
         };
         sqlx::query(
-            "UPDATE deliveries SET state = ?1, next_attempt_us = COALESCE(?2, next_attempt_us), \
-             finished_us = ?3 WHERE id = ?4",
+            "UPDATE deliveries SET state = $1, next_attempt_us = COALESCE($2, next_attempt_us), \
+             finished_us = $3, lease_owner = NULL, lease_until_us = NULL WHERE id = $4",
         )
         .bind(state)
         .bind(next)
@@ -313,7 +351,7 @@ impl Store {
     /// The callback of a job: `None` when it has no URL.
     pub async fn job_callback(&self, job_id: i64) -> Result<Option<CallbackRecord>, StoreError> {
         let url: Option<Option<String>> =
-            sqlx::query_scalar("SELECT callback_url FROM jobs WHERE id = ?1")
+            sqlx::query_scalar("SELECT callback_url FROM jobs WHERE id = $1")
                 .bind(job_id)
                 .fetch_optional(&self.reads)
                 .await?;
@@ -321,7 +359,7 @@ impl Store {
             return Ok(None);
         };
         let delivery: Option<(i64, String, String)> = sqlx::query_as(
-            "SELECT id, delivery_id, state FROM deliveries WHERE job_id = ?1 ORDER BY id DESC LIMIT 1",
+            "SELECT id, delivery_id, state FROM deliveries WHERE job_id = $1 ORDER BY id DESC LIMIT 1",
         )
         .bind(job_id)
         .fetch_optional(&self.reads)
@@ -336,7 +374,7 @@ impl Store {
         };
         let attempts: Vec<AttemptRow> = sqlx::query_as(
             "SELECT at_us, http_status, error, duration_ms, class FROM delivery_attempts \
-             WHERE delivery_id = ?1 ORDER BY attempt",
+             WHERE delivery_id = $1 ORDER BY attempt",
         )
         .bind(id)
         .fetch_all(&self.reads)
@@ -372,7 +410,7 @@ impl Store {
         })
         .ok_or_else(|| StoreError::Corrupt("no randomness for a webhook secret".into()))?;
         sqlx::query(
-            "INSERT INTO settings (name, value) VALUES (?1, ?2) ON CONFLICT(name) DO NOTHING",
+            "INSERT INTO settings (name, value) VALUES ($1, $2) ON CONFLICT(name) DO NOTHING",
         )
         .bind(SECRET_SETTING)
         .bind(&fresh)
@@ -386,7 +424,7 @@ impl Store {
     /// The stored webhook secret, if one was generated.
     pub async fn stored_webhook_secret(&self) -> Result<Option<String>, StoreError> {
         Ok(
-            sqlx::query_scalar("SELECT value FROM settings WHERE name = ?1")
+            sqlx::query_scalar("SELECT value FROM settings WHERE name = $1")
                 .bind(SECRET_SETTING)
                 .fetch_optional(&self.reads)
                 .await?,

@@ -2,7 +2,7 @@
 //! every job, so the fleet view reads one small table; and the gyro list.
 
 use sqlx::Row;
-use sqlx::sqlite::SqliteRow;
+use sqlx::any::AnyRow;
 
 use super::records::GyroRecord;
 use super::{Store, StoreError, now_us};
@@ -47,7 +47,7 @@ impl Store {
         forecasts: &[StoredForecast],
     ) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
-        sqlx::query("DELETE FROM forecasts WHERE serial = ?1")
+        sqlx::query("DELETE FROM forecasts WHERE serial = $1")
             .bind(serial)
             .execute(&mut *tx)
             .await?;
@@ -56,7 +56,7 @@ impl Store {
             sqlx::query(
                 "INSERT INTO forecasts (serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, \
                  path, updated_us, path_sd, chosen_model) \
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13)",
             )
             .bind(&f.serial)
             .bind(&f.axis)
@@ -88,7 +88,7 @@ impl Store {
     ) -> Result<Vec<FleetRow>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
             "SELECT {FLEET_COLUMNS} FROM forecasts \
-             WHERE coefficient = ?1 AND model = ?2 AND (?3 IS NULL OR axis = ?3) ORDER BY serial, axis"
+             WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3) ORDER BY serial, axis"
         )))
         .bind(coefficient.name())
         .bind(model.to_string())
@@ -110,7 +110,7 @@ impl Store {
     async fn gyros_matching(&self, serial: Option<&str>) -> Result<Vec<GyroRecord>, StoreError> {
         let rows = sqlx::query(
             "SELECT g.serial, g.created_us, COUNT(r.id) AS runs, MAX(r.started_us) AS last_started_us \
-             FROM gyros g LEFT JOIN runs r ON r.serial = g.serial WHERE (?1 IS NULL OR g.serial = ?1) \
+             FROM gyros g LEFT JOIN runs r ON r.serial = g.serial WHERE ($1 IS NULL OR g.serial = $1) \
              GROUP BY g.serial ORDER BY g.serial",
         )
         .bind(serial)
@@ -131,7 +131,7 @@ impl Store {
     /// Cached forecasts of one serial (every axis, coefficient and model).
     pub async fn forecasts_of(&self, serial: &str) -> Result<Vec<FleetRow>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {FLEET_COLUMNS} FROM forecasts WHERE serial = ?1 ORDER BY axis, coefficient, model"
+            "SELECT {FLEET_COLUMNS} FROM forecasts WHERE serial = $1 ORDER BY axis, coefficient, model"
         )))
         .bind(serial)
         .fetch_all(&self.reads)
@@ -155,13 +155,13 @@ fn from_le_bytes(bytes: &[u8]) -> Vec<f64> {
 }
 
 /// A text column of `forecasts` read back as the type it was written from.
-fn parsed<T: std::str::FromStr>(r: &SqliteRow, column: &str) -> Result<T, StoreError> {
+fn parsed<T: std::str::FromStr>(r: &AnyRow, column: &str) -> Result<T, StoreError> {
     let text: String = r.try_get(column)?;
     text.parse()
         .map_err(|_| StoreError::Corrupt(format!("forecasts.{column} {text:?}")))
 }
 
-fn forecast_from_row(r: &SqliteRow) -> Result<FleetRow, StoreError> {
+fn forecast_from_row(r: &AnyRow) -> Result<FleetRow, StoreError> {
     let chosen: Option<String> = r.try_get("chosen_model")?;
     let chosen_model = chosen
         .map(|text| {

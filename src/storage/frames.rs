@@ -1,7 +1,7 @@
 //! Per-frame coefficients: written with a job's result, read back as the
 //! coefficient history of a serial across all its runs.
 
-use sqlx::{Row, Sqlite, Transaction};
+use sqlx::{Any, Row, Transaction};
 
 use super::{Store, StoreError};
 use crate::fit::Term;
@@ -54,7 +54,7 @@ fn column(term: Term) -> &'static str {
 }
 
 pub(super) async fn insert_frames(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Transaction<'_, Any>,
     run_id: i64,
     frames: &[FrameRow],
     method_version: u32,
@@ -64,7 +64,7 @@ pub(super) async fn insert_frames(
         sqlx::query(
             "INSERT INTO frames (run_id, axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, method_version, \
                                  q_se, n_se, b_se, k_se, r_se) \
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)",
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)",
         )
         .bind(run_id)
         .bind(&f.axis)
@@ -77,7 +77,7 @@ pub(super) async fn insert_frames(
         .bind(stored(f.values[2]))
         .bind(stored(f.values[3]))
         .bind(stored(f.values[4]))
-        .bind(method_version)
+        .bind(i64::from(method_version))
         .bind(stored(f.std_errors[0]))
         .bind(stored(f.std_errors[1]))
         .bind(stored(f.std_errors[2]))
@@ -102,17 +102,22 @@ impl Store {
         to_us: Option<i64>,
     ) -> Result<Vec<FramePoint>, StoreError> {
         let col = column(term);
-        // One row holding the whole series: sqlx hands SQLite rows over one
-        // by one between threads, which cost more than the query itself
-        // for long histories. Values travel as 17-digit text (`%!.17g`;
-        // the `!` lifts SQLite's 16-digit cap), so they round-trip exactly.
+        let db = self.backend;
+        // One row holding the whole series: sqlx hands rows over one by one
+        // between threads, which cost more than the query itself for long
+        // histories. Values travel as exact text, so they round-trip.
+        let point = db.json_array(&format!(
+            "f.t_us, {}, f.run_id, f.frame_index, f.method_version, \
+             CASE WHEN f.{col}_se IS NULL THEN NULL ELSE {} END, \
+             CAST(round(r.frame_s * 1e6) AS BIGINT)",
+            db.exact_real_text(&format!("f.{col}")),
+            db.exact_real_text(&format!("f.{col}_se")),
+        ));
         let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
-            "SELECT json_group_array(json_array(f.t_us, printf('%!.17g', f.{col}), f.run_id, f.frame_index, f.method_version, \
-                 CASE WHEN f.{col}_se IS NULL THEN NULL ELSE printf('%!.17g', f.{col}_se) END, \
-                 CAST(round(r.frame_s * 1e6) AS INTEGER)) \
-               ORDER BY f.t_us, f.run_id, f.frame_index) \
+            "SELECT {} \
              FROM frames f JOIN runs r ON r.id = f.run_id \
-             WHERE r.serial = ?1 AND f.axis = ?2 AND f.{col} IS NOT NULL AND (?3 IS NULL OR f.t_us >= ?3) AND (?4 IS NULL OR f.t_us <= ?4)"
+             WHERE r.serial = $1 AND f.axis = $2 AND f.{col} IS NOT NULL AND ($3 IS NULL OR f.t_us >= $3) AND ($4 IS NULL OR f.t_us <= $4)",
+            db.json_agg(&point, "f.t_us, f.run_id, f.frame_index")
         )))
         .bind(serial)
         .bind(axis)
@@ -152,10 +157,11 @@ impl Store {
     /// (a run's frames and its analysis are written in one transaction),
     /// read from the runs rather than from every frame.
     pub async fn axes_of(&self, serial: &str) -> Result<Vec<String>, StoreError> {
-        Ok(sqlx::query_scalar(
-            "SELECT DISTINCT a.value FROM runs r, json_each(r.axes_json) a \
-             WHERE r.serial = ?1 AND r.analysis_json IS NOT NULL ORDER BY a.value",
-        )
+        Ok(sqlx::query_scalar(AssertSqlSafe(format!(
+            "SELECT DISTINCT a.value FROM {} \
+             WHERE r.serial = $1 AND r.analysis_json IS NOT NULL ORDER BY a.value",
+            self.backend.run_axes()
+        )))
         .bind(serial)
         .fetch_all(&self.reads)
         .await?)
@@ -164,18 +170,20 @@ impl Store {
     /// `None` for an unknown serial, else the axes that have frames: the
     /// two lookups every history and forecast starts with, in one query.
     pub async fn gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
-        let packed: Option<String> = sqlx::query_scalar(
-            "SELECT (SELECT json_group_array(value ORDER BY value) FROM ( \
-                 SELECT DISTINCT a.value FROM runs r, json_each(r.axes_json) a \
-                 WHERE r.serial = g.serial AND r.analysis_json IS NOT NULL)) \
-             FROM gyros g WHERE g.serial = ?1",
-        )
+        let packed: Option<Option<String>> = sqlx::query_scalar(AssertSqlSafe(format!(
+            "SELECT (SELECT {} FROM ( \
+                 SELECT DISTINCT a.value FROM {} \
+                 WHERE r.serial = g.serial AND r.analysis_json IS NOT NULL) AS axes) \
+             FROM gyros g WHERE g.serial = $1",
+            self.backend.json_agg("axes.value", "axes.value"),
+            self.backend.run_axes()
+        )))
         .bind(serial)
         .fetch_optional(&self.reads)
         .await?;
         packed
             .map(|p| {
-                serde_json::from_str(&p)
+                serde_json::from_str(p.as_deref().unwrap_or("[]"))
                     .map_err(|e| StoreError::Corrupt(format!("axes of {serial}: {e}")))
             })
             .transpose()
@@ -187,7 +195,7 @@ impl Store {
             "SELECT axis, frame_index, start_s, end_s, t_us, q, n, b, k, r, q_se, n_se, b_se, k_se, r_se FROM ( \
                SELECT f.*, ROW_NUMBER() OVER ( \
                  PARTITION BY f.axis ORDER BY f.t_us DESC, f.run_id DESC, f.frame_index DESC) AS pos \
-               FROM frames f JOIN runs r ON r.id = f.run_id WHERE r.serial = ?1) \
+               FROM frames f JOIN runs r ON r.id = f.run_id WHERE r.serial = $1) AS latest \
              WHERE pos = 1 ORDER BY axis",
         )
         .bind(serial)
@@ -211,10 +219,7 @@ impl Store {
 
 /// The five coefficient columns of a row (`suffix` "" for the values,
 /// "_se" for their standard errors), NULL as NaN.
-fn coefficient_columns(
-    row: &sqlx::sqlite::SqliteRow,
-    suffix: &str,
-) -> Result<[f64; 5], StoreError> {
+fn coefficient_columns(row: &sqlx::any::AnyRow, suffix: &str) -> Result<[f64; 5], StoreError> {
     let mut out = [f64::NAN; 5];
     for (v, term) in out.iter_mut().zip(Term::ALL) {
         let stored: Option<f64> = row.try_get(format!("{}{suffix}", column(term)).as_str())?;

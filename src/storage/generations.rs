@@ -3,10 +3,53 @@
 //! One counter covers the whole store; each serial also remembers the
 //! counter's value at its own last change, so an upload for one gyro does
 //! not throw away the cached answers about every other gyro.
+//!
+//! On SQLite one process writes, and its counters live in memory
+//! ([`Generations`], bumped after each commit). On PostgreSQL every node
+//! writes, so the counters are rows of the `generations` table, bumped in
+//! the transaction of the change ([`bump_shared`]) and read per request
+//! ([`shared_of`]): a node's cached answer about a gyro goes stale on the
+//! first request after another node changed that gyro.
 
 use std::collections::HashMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+use sqlx::{Any, AnyPool, Transaction};
+
+use super::StoreError;
+
+/// The shared generation of `serial` (`""`: the whole store's).
+pub(super) async fn shared_of(reads: &AnyPool, serial: &str) -> Result<u64, StoreError> {
+    let current: Option<i64> = sqlx::query_scalar("SELECT gen FROM generations WHERE serial = $1")
+        .bind(serial)
+        .fetch_optional(reads)
+        .await?;
+    Ok(current.map_or(0, |g| g.unsigned_abs()))
+}
+
+/// Moves the store's counter and gives `serial` its new value, inside the
+/// transaction of the change. The store's row is locked until commit, so
+/// concurrent changes take distinct values; a reader sees them only with
+/// the change itself.
+pub(super) async fn bump_shared(
+    tx: &mut Transaction<'_, Any>,
+    serial: &str,
+) -> Result<(), StoreError> {
+    let bumped: i64 =
+        sqlx::query_scalar("UPDATE generations SET gen = gen + 1 WHERE serial = '' RETURNING gen")
+            .fetch_one(&mut **tx)
+            .await?;
+    sqlx::query(
+        "INSERT INTO generations (serial, gen) VALUES ($1, $2) \
+         ON CONFLICT (serial) DO UPDATE SET gen = excluded.gen",
+    )
+    .bind(serial)
+    .bind(bumped)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
 
 #[derive(Debug, Default)]
 pub(super) struct Generations {

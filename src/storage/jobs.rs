@@ -3,7 +3,7 @@
 //! and batches. Every path that makes a job final also creates its webhook
 //! delivery (when it has a callback URL) in the same transaction.
 
-use sqlx::{Sqlite, Transaction};
+use sqlx::{Any, Transaction};
 
 use super::deliveries::enqueue_delivery;
 use super::frames::FrameRow;
@@ -54,7 +54,7 @@ impl QueueFull {
 /// Jobs queued or running, read inside a write transaction so that the
 /// count and the inserts that follow it are one atomic step.
 pub(super) async fn queue_depth_in(
-    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
 ) -> Result<i64, StoreError> {
     Ok(
         sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE status IN ('queued', 'running')")
@@ -64,7 +64,7 @@ pub(super) async fn queue_depth_in(
 }
 
 pub(super) async fn insert_job(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Transaction<'_, Any>,
     run_id: i64,
     batch_id: Option<i64>,
     params: &JobParams,
@@ -74,7 +74,7 @@ pub(super) async fn insert_job(
 ) -> Result<i64, StoreError> {
     Ok(sqlx::query_scalar(
         "INSERT INTO jobs (run_id, batch_id, status, params_json, max_attempts, created_us, callback_url) \
-         VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6) RETURNING id",
+         VALUES ($1, $2, 'queued', $3, $4, $5, $6) RETURNING id",
     )
     .bind(run_id)
     .bind(batch_id)
@@ -89,7 +89,7 @@ pub(super) async fn insert_job(
 impl Store {
     pub async fn job(&self, id: i64) -> Result<Option<JobRecord>, StoreError> {
         let row = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = ?1"
+            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.id = $1"
         )))
         .bind(id)
         .fetch_optional(&self.reads)
@@ -101,8 +101,8 @@ impl Store {
     pub async fn jobs(&self, filter: &JobFilter) -> Result<Vec<JobRecord>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
             "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id \
-             WHERE (?1 IS NULL OR j.status = ?1) AND (?2 IS NULL OR r.serial = ?2) AND (?3 IS NULL OR j.id < ?3) \
-             ORDER BY j.id DESC LIMIT ?4"
+             WHERE ($1 IS NULL OR j.status = $1) AND ($2 IS NULL OR r.serial = $2) AND ($3 IS NULL OR j.id < $3) \
+             ORDER BY j.id DESC LIMIT $4"
         )))
         .bind(filter.status.map(JobStatus::as_str))
         .bind(filter.serial.as_ref().map(Serial::as_str))
@@ -122,7 +122,7 @@ impl Store {
     /// (queued, running) job counts.
     pub async fn queue_counts(&self) -> Result<(i64, i64), StoreError> {
         Ok(sqlx::query_as(
-            "SELECT COALESCE(SUM(status = 'queued'), 0), COALESCE(SUM(status = 'running'), 0) FROM jobs",
+            "SELECT COUNT(*) FILTER (WHERE status = 'queued'), COUNT(*) FILTER (WHERE status = 'running') FROM jobs",
         )
         .fetch_one(&self.reads)
         .await?)
@@ -139,8 +139,8 @@ impl Store {
         max_queue: i64,
     ) -> Result<Result<(i64, Vec<i64>), QueueFull>, StoreError> {
         let now = now_us();
-        // IMMEDIATE: the count must see every other writer's jobs.
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        // A write transaction: the count must see every other writer's jobs.
+        let mut tx = self.begin_write().await?;
         let depth = queue_depth_in(&mut tx).await?;
         let adding = jobs.len() as i64;
         if depth + adding > max_queue {
@@ -152,7 +152,7 @@ impl Store {
             }));
         }
         let batch: i64 =
-            sqlx::query_scalar("INSERT INTO batches (created_us) VALUES (?1) RETURNING id")
+            sqlx::query_scalar("INSERT INTO batches (created_us) VALUES ($1) RETURNING id")
                 .bind(now)
                 .fetch_one(&mut *tx)
                 .await?;
@@ -171,13 +171,14 @@ impl Store {
                 .await?,
             );
         }
+        self.announce_jobs_in(&mut tx).await?;
         tx.commit().await?;
         Ok(Ok((batch, ids)))
     }
 
     pub async fn batch(&self, id: i64) -> Result<Option<BatchRecord>, StoreError> {
         let created: Option<i64> =
-            sqlx::query_scalar("SELECT created_us FROM batches WHERE id = ?1")
+            sqlx::query_scalar("SELECT created_us FROM batches WHERE id = $1")
                 .bind(id)
                 .fetch_optional(&self.reads)
                 .await?;
@@ -185,7 +186,7 @@ impl Store {
             return Ok(None);
         };
         let rows = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.batch_id = ?1 ORDER BY j.id"
+            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.batch_id = $1 ORDER BY j.id"
         )))
         .bind(id)
         .fetch_all(&self.reads)
@@ -208,12 +209,13 @@ impl Store {
         owner: &str,
         lease_until_us: i64,
     ) -> Result<Option<ClaimedJob>, StoreError> {
-        let row: Option<(i64, i64, String, i64, i64)> = sqlx::query_as(
-            "UPDATE jobs SET status = 'running', attempts = attempts + 1, lease_owner = ?1, \
-             lease_until_us = ?2, started_us = COALESCE(started_us, ?3), progress = 0 \
-             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY id LIMIT 1) \
+        let row: Option<(i64, i64, String, i64, i64)> = sqlx::query_as(AssertSqlSafe(format!(
+            "UPDATE jobs SET status = 'running', attempts = attempts + 1, lease_owner = $1, \
+             lease_until_us = $2, started_us = COALESCE(started_us, $3), progress = 0 \
+             WHERE id = ({}) \
              RETURNING id, run_id, params_json, attempts, max_attempts",
-        )
+            self.backend.oldest_queued_job()
+        )))
         .bind(owner)
         .bind(lease_until_us)
         .bind(now_us())
@@ -243,8 +245,8 @@ impl Store {
         progress: f64,
     ) -> Result<bool, StoreError> {
         let done = sqlx::query(
-            "UPDATE jobs SET lease_until_us = ?1, progress = MAX(progress, ?2) \
-             WHERE id = ?3 AND status = 'running' AND lease_owner = ?4",
+            "UPDATE jobs SET lease_until_us = $1, progress = CASE WHEN progress > $2 THEN progress ELSE $2 END \
+             WHERE id = $3 AND status = 'running' AND lease_owner = $4",
         )
         .bind(lease_until_us)
         .bind(progress)
@@ -271,7 +273,7 @@ impl Store {
     ) -> Result<bool, StoreError> {
         let mut tx = self.pool.begin().await?;
         let mine = sqlx::query(
-            "UPDATE jobs SET progress = 1 WHERE id = ?1 AND status = 'running' AND lease_owner = ?2",
+            "UPDATE jobs SET progress = 1 WHERE id = $1 AND status = 'running' AND lease_owner = $2",
         )
         .bind(job.id)
         .bind(owner)
@@ -281,20 +283,21 @@ impl Store {
             tx.rollback().await?;
             return Ok(false);
         }
-        sqlx::query("DELETE FROM frames WHERE run_id = ?1")
+        sqlx::query("DELETE FROM frames WHERE run_id = $1")
             .bind(job.run_id)
             .execute(&mut *tx)
             .await?;
         super::frames::insert_frames(&mut tx, job.run_id, frames, method_version).await?;
         let serial: String = sqlx::query_scalar(
-            "UPDATE runs SET analysis_json = ?1, frame_s = ?2, method_version = ?3 WHERE id = ?4 RETURNING serial",
+            "UPDATE runs SET analysis_json = $1, frame_s = $2, method_version = $3 WHERE id = $4 RETURNING serial",
         )
         .bind(analysis_json)
         .bind(job.params.frame_s)
-        .bind(method_version)
+        .bind(i64::from(method_version))
         .bind(job.run_id)
         .fetch_one(&mut *tx)
         .await?;
+        self.bump_generation_in(&mut tx, &serial).await?;
         tx.commit().await?;
         self.bump_generation(&serial);
         Ok(true)
@@ -306,8 +309,8 @@ impl Store {
     pub async fn complete(&self, job_id: i64, owner: &str) -> Result<bool, StoreError> {
         let mut tx = self.pool.begin().await?;
         let mine = sqlx::query(
-            "UPDATE jobs SET status = 'succeeded', progress = 1, finished_us = ?1, error_json = NULL, \
-             lease_owner = NULL, lease_until_us = NULL WHERE id = ?2 AND status = 'running' AND lease_owner = ?3",
+            "UPDATE jobs SET status = 'succeeded', progress = 1, finished_us = $1, error_json = NULL, \
+             lease_owner = NULL, lease_until_us = NULL WHERE id = $2 AND status = 'running' AND lease_owner = $3",
         )
         .bind(now_us())
         .bind(job_id)
@@ -334,10 +337,10 @@ impl Store {
     ) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
         let done = sqlx::query(
-            "UPDATE jobs SET status = CASE WHEN ?1 AND attempts < max_attempts THEN 'queued' ELSE 'failed' END, \
-             finished_us = CASE WHEN ?1 AND attempts < max_attempts THEN NULL ELSE ?2 END, \
-             error_json = ?3, lease_owner = NULL, lease_until_us = NULL \
-             WHERE id = ?4 AND status = 'running' AND lease_owner = ?5",
+            "UPDATE jobs SET status = CASE WHEN $1 AND attempts < max_attempts THEN 'queued' ELSE 'failed' END, \
+             finished_us = CASE WHEN $1 AND attempts < max_attempts THEN NULL ELSE $2 END, \
+             error_json = $3, lease_owner = NULL, lease_until_us = NULL \
+             WHERE id = $4 AND status = 'running' AND lease_owner = $5",
         )
         .bind(retry)
         .bind(now_us())
@@ -357,9 +360,9 @@ impl Store {
     /// database, not the job, failed (full disk, read-only file).
     pub async fn defer(&self, job_id: i64, owner: &str) -> Result<(), StoreError> {
         sqlx::query(
-            "UPDATE jobs SET status = 'queued', attempts = MAX(attempts - 1, 0), \
+            "UPDATE jobs SET status = 'queued', attempts = CASE WHEN attempts > 0 THEN attempts - 1 ELSE 0 END, \
              lease_owner = NULL, lease_until_us = NULL, progress = 0 \
-             WHERE id = ?1 AND status = 'running' AND lease_owner = ?2",
+             WHERE id = $1 AND status = 'running' AND lease_owner = $2",
         )
         .bind(job_id)
         .bind(owner)
@@ -373,12 +376,13 @@ impl Store {
     pub async fn requeue_expired(&self) -> Result<u64, StoreError> {
         let now = now_us();
         let mut tx = self.pool.begin().await?;
-        let failed: Vec<i64> = sqlx::query_scalar(
-            "UPDATE jobs SET status = 'failed', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL, \
-             error_json = json_object('type', 'lease_expired', 'detail', \
-               'the worker stopped heartbeating on every attempt (' || attempts || ' of ' || max_attempts || ')') \
-             WHERE status = 'running' AND lease_until_us < ?1 AND attempts >= max_attempts RETURNING id",
-        )
+        let failed: Vec<i64> = sqlx::query_scalar(AssertSqlSafe(format!(
+            "UPDATE jobs SET status = 'failed', finished_us = $1, lease_owner = NULL, lease_until_us = NULL, \
+             error_json = CAST({}('type', 'lease_expired', 'detail', \
+               'the worker stopped heartbeating on every attempt (' || attempts || ' of ' || max_attempts || ')') AS TEXT) \
+             WHERE status = 'running' AND lease_until_us < $1 AND attempts >= max_attempts RETURNING id",
+            self.backend.json_object()
+        )))
         .bind(now)
         .fetch_all(&mut *tx)
         .await?;
@@ -387,7 +391,7 @@ impl Store {
         }
         let requeued = sqlx::query(
             "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_until_us = NULL \
-             WHERE status = 'running' AND lease_until_us < ?1",
+             WHERE status = 'running' AND lease_until_us < $1",
         )
         .bind(now)
         .execute(&mut *tx)
@@ -402,12 +406,13 @@ impl Store {
     /// attempt; a job interrupted `max_interruptions` times fails instead.
     pub async fn recover_orphans(&self, max_interruptions: i64) -> Result<u64, StoreError> {
         let mut tx = self.pool.begin().await?;
-        let failed: Vec<i64> = sqlx::query_scalar(
-            "UPDATE jobs SET status = 'failed', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL, \
-             interruptions = interruptions + 1, error_json = json_object('type', 'interrupted', 'detail', \
-               'the server stopped while running this job ' || (interruptions + 1) || ' times') \
-             WHERE status = 'running' AND interruptions + 1 >= ?2 RETURNING id",
-        )
+        let failed: Vec<i64> = sqlx::query_scalar(AssertSqlSafe(format!(
+            "UPDATE jobs SET status = 'failed', finished_us = $1, lease_owner = NULL, lease_until_us = NULL, \
+             interruptions = interruptions + 1, error_json = CAST({}('type', 'interrupted', 'detail', \
+               'the server stopped while running this job ' || (interruptions + 1) || ' times') AS TEXT) \
+             WHERE status = 'running' AND interruptions + 1 >= $2 RETURNING id",
+            self.backend.json_object()
+        )))
         .bind(now_us())
         .bind(max_interruptions)
         .fetch_all(&mut *tx)
@@ -416,7 +421,7 @@ impl Store {
             enqueue_delivery(&mut tx, *id).await?;
         }
         let requeued = sqlx::query(
-            "UPDATE jobs SET status = 'queued', attempts = MAX(attempts - 1, 0), interruptions = interruptions + 1, \
+            "UPDATE jobs SET status = 'queued', attempts = CASE WHEN attempts > 0 THEN attempts - 1 ELSE 0 END, interruptions = interruptions + 1, \
              lease_owner = NULL, lease_until_us = NULL WHERE status = 'running'",
         )
         .execute(&mut *tx)
@@ -429,8 +434,8 @@ impl Store {
     /// queue without counting the interrupted attempt.
     pub async fn release(&self, owner: &str) -> Result<u64, StoreError> {
         let done = sqlx::query(
-            "UPDATE jobs SET status = 'queued', attempts = MAX(attempts - 1, 0), lease_owner = NULL, \
-             lease_until_us = NULL WHERE status = 'running' AND lease_owner = ?1",
+            "UPDATE jobs SET status = 'queued', attempts = CASE WHEN attempts > 0 THEN attempts - 1 ELSE 0 END, lease_owner = NULL, \
+             lease_until_us = NULL WHERE status = 'running' AND lease_owner = $1",
         )
         .bind(owner)
         .execute(&self.pool)
@@ -442,8 +447,8 @@ impl Store {
     pub async fn cancel(&self, job_id: i64) -> Result<Option<JobRecord>, StoreError> {
         let mut tx = self.pool.begin().await?;
         let done = sqlx::query(
-            "UPDATE jobs SET status = 'canceled', finished_us = ?1, lease_owner = NULL, lease_until_us = NULL \
-             WHERE id = ?2 AND status IN ('queued', 'running')",
+            "UPDATE jobs SET status = 'canceled', finished_us = $1, lease_owner = NULL, lease_until_us = NULL \
+             WHERE id = $2 AND status IN ('queued', 'running')",
         )
         .bind(now_us())
         .bind(job_id)

@@ -29,7 +29,7 @@ fn parse_role(text: &str) -> Result<Role, StoreError> {
         .map_err(|e: String| StoreError::Corrupt(format!("api_keys.role: {e}")))
 }
 
-fn key_record(row: &sqlx::sqlite::SqliteRow) -> Result<KeyRecord, StoreError> {
+fn key_record(row: &sqlx::any::AnyRow) -> Result<KeyRecord, StoreError> {
     Ok(KeyRecord {
         id: row.try_get("id")?,
         role: parse_role(row.try_get("role")?)?,
@@ -47,20 +47,21 @@ impl Store {
         label: Option<&str>,
     ) -> Result<(KeyRecord, ApiKey), StoreError> {
         let now = now_us();
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let mut tx = self.begin_write().await?;
         // The id is part of the key, so the row comes first, with a digest
         // that no key has, and gets the real one in the same transaction.
         let id: i64 = sqlx::query_scalar(
             "INSERT INTO api_keys (role, label, sha256, created_us) \
-             VALUES (?1, ?2, zeroblob(32), ?3) RETURNING id",
+             VALUES ($1, $2, $3, $4) RETURNING id",
         )
         .bind(role.as_str())
         .bind(label)
+        .bind(&[0u8; 32][..])
         .bind(now)
         .fetch_one(&mut *tx)
         .await?;
         let key = ApiKey::generate(id).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-        sqlx::query("UPDATE api_keys SET sha256 = ?1 WHERE id = ?2")
+        sqlx::query("UPDATE api_keys SET sha256 = $1 WHERE id = $2")
             .bind(key.digest().as_slice())
             .bind(id)
             .execute(&mut *tx)
@@ -89,7 +90,7 @@ impl Store {
     /// keeps the first time.
     pub async fn revoke_key(&self, id: i64) -> Result<Option<KeyRecord>, StoreError> {
         sqlx::query(
-            "UPDATE api_keys SET revoked_us = COALESCE(revoked_us, ?1) WHERE id = ?2 \
+            "UPDATE api_keys SET revoked_us = COALESCE(revoked_us, $1) WHERE id = $2 \
              RETURNING id, role, label, created_us, revoked_us",
         )
         .bind(now_us())
@@ -119,7 +120,7 @@ impl Store {
     }
 
     pub async fn key(&self, id: i64) -> Result<Option<StoredKey>, StoreError> {
-        let row = sqlx::query("SELECT role, sha256, revoked_us FROM api_keys WHERE id = ?1")
+        let row = sqlx::query("SELECT role, sha256, revoked_us FROM api_keys WHERE id = $1")
             .bind(id)
             .fetch_optional(&self.reads)
             .await?;

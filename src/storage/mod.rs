@@ -1,30 +1,39 @@
-//! Durable state in one SQLite file: gyros, runs with their raw samples,
-//! the job queue, per-frame coefficients, cached forecasts and the digests
-//! of API keys, webhook deliveries and the webhook secret.
+//! Durable state: gyros, runs with their raw samples, the job queue,
+//! per-frame coefficients, cached forecasts and the digests of API keys,
+//! webhook deliveries and the webhook secret. In one SQLite file by
+//! default, or in a PostgreSQL database shared by many nodes
+//! (`postgres://...`).
 //!
 //! [`Store`] is the only way the service touches the database. Every write
 //! that must be atomic (an upload and its job; a result and its job's
 //! success) is one transaction here, so callers cannot get it half right.
 //! Queries are runtime-checked and every value is bound, never interpolated.
+//! Both backends run the same statements through sqlx's `Any` driver; the
+//! few places where their SQL differs are spelt out by [`Backend`], and
+//! each backend has its own migrations (`migrations/sqlite`,
+//! `migrations/postgres`).
 
+mod backend;
+mod copy;
 mod deliveries;
 mod forecasts;
 mod frames;
 mod generations;
 mod jobs;
 mod keys;
+mod notify;
 mod records;
 mod runs;
 mod samples;
 
-use std::str::FromStr;
 use std::sync::Arc;
-use std::time::Duration;
 
-use sqlx::sqlite::{
-    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
-};
+use sqlx::AnyPool;
+use sqlx::{Any, Transaction};
 use thiserror::Error;
+
+pub use backend::{Backend, database_path};
+pub use copy::{CopyError, CopyReport, TableCount, copy_database, same_database};
 
 pub use crate::job::JobStatus;
 pub use deliveries::{
@@ -34,6 +43,7 @@ pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, QueueFull};
 pub use keys::{KeyRecord, StoredKey};
+pub use notify::JobWakeups;
 pub use records::{BatchRecord, GyroRecord, JobRecord, RunRecord};
 pub use runs::{NewRun, UploadOutcome};
 pub use samples::{decode_samples, encode_samples};
@@ -46,6 +56,10 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
+    #[error("the database URL {url:?}: {reason}")]
+    BadUrl { url: String, reason: String },
+    #[error("not supported on this database: {0}")]
+    Unsupported(&'static str),
 }
 
 impl StoreError {
@@ -54,7 +68,8 @@ impl StoreError {
         match self {
             StoreError::Database(sqlx::Error::Database(db)) => {
                 // SQLITE_FULL, as a code; older drivers say it only in text.
-                db.code().as_deref() == Some("13")
+                // PostgreSQL: SQLSTATE 53100 disk_full.
+                matches!(db.code().as_deref(), Some("13" | "53100"))
                     || db.message().to_ascii_lowercase().contains("full")
             }
             _ => false,
@@ -67,7 +82,12 @@ impl StoreError {
         match self {
             StoreError::Database(sqlx::Error::Database(db)) => {
                 let msg = db.message().to_ascii_lowercase();
-                msg.contains("full")
+                // PostgreSQL: SQLSTATE class 53 (insufficient resources),
+                // 25006 (read-only transaction, e.g. a standby).
+                let code = db.code().unwrap_or_default();
+                code.starts_with("53")
+                    || code == "25006"
+                    || msg.contains("full")
                     || msg.contains("readonly")
                     || msg.contains("read-only")
                     || msg.contains("disk i/o")
@@ -84,28 +104,19 @@ pub struct Store {
     /// Writes, and reads inside write transactions. A writer waiting for
     /// SQLite's write lock holds its connection, so these can all be busy
     /// during a burst of uploads.
-    pool: SqlitePool,
+    pool: AnyPool,
     /// Plain reads (every GET, key checks, the workers' sample reads). WAL
     /// readers never wait for the writer, so a burst of uploads or results
     /// cannot queue a GET behind the write lock.
-    reads: SqlitePool,
+    reads: AnyPool,
+    backend: Backend,
+    /// The PostgreSQL URL, for the LISTEN connection of [`Store::job_wakeups`].
+    url: Option<Arc<str>>,
     read_only: bool,
     /// Bumped after every commit that changes runs or frames. Only the
     /// process holding the instance lock writes those, so a cache keyed on
     /// them (the HTTP layer's) is never stale.
     generations: Arc<generations::Generations>,
-}
-
-/// True when a SQLite URL asks for read-only access (`?mode=ro`).
-pub fn is_read_only_url(url: &str) -> bool {
-    url.split_once('?')
-        .is_some_and(|(_, query)| query.split('&').any(|kv| kv == "mode=ro"))
-}
-
-/// True for SQLite's in-memory databases (`sqlite::memory:`,
-/// `mode=memory`).
-fn is_in_memory_url(url: &str) -> bool {
-    url.contains(":memory:") || url.contains("mode=memory")
 }
 
 /// Microseconds since the Unix epoch, the time unit of every column.
@@ -117,106 +128,117 @@ pub fn now_us() -> i64 {
 }
 
 impl Store {
-    /// Opens (creating if needed) the database at `url`, e.g.
-    /// `sqlite://gyrocast.db`, in WAL mode with full fsync and a busy
-    /// timeout, and applies `migrations/`.
+    /// Opens the database at `url` and applies its backend's migrations:
+    /// `sqlite://gyrocast.db` (created if needed; WAL, full fsync, a busy
+    /// timeout), `sqlite://file.db?mode=ro` (read-only, never migrated),
+    /// `sqlite::memory:`, or `postgres://user@host/db`.
     pub async fn open(url: &str) -> Result<Self, StoreError> {
         Self::open_capped(url, None).await
     }
 
-    /// [`Store::open`], with the database capped at about `max_bytes`:
-    /// past it SQLite answers "database or disk is full" exactly as on a
-    /// full disk, and the write's transaction rolls back.
+    /// [`Store::open`], with a SQLite database capped at about
+    /// `max_bytes`: past it SQLite answers "database or disk is full"
+    /// exactly as on a full disk, and the write's transaction rolls back.
+    /// PostgreSQL has no such cap; `max_bytes` must be `None` there.
     pub async fn open_capped(url: &str, max_bytes: Option<u64>) -> Result<Self, StoreError> {
-        if is_read_only_url(url) {
-            return Self::open_read_only(url).await;
-        }
-        let mut options = SqliteConnectOptions::from_str(url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Full)
-            .busy_timeout(Duration::from_secs(10))
-            .foreign_keys(true);
-        if let Some(bytes) = max_bytes {
-            // max_page_count is per connection, so every pooled one gets it.
-            let pages = (bytes / 4096).max(1);
-            options = options
-                .pragma("page_size", "4096")
-                .pragma("max_page_count", pages.to_string());
-        }
-        let read_options = options.clone().pragma("query_only", "ON");
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .connect_with(options)
-            .await?;
-        sqlx::migrate!("./migrations").run(&pool).await?;
-        // The read options are a clone, so an in-memory database is the
-        // same one (its name is drawn per parse). It has a shared cache
-        // and no WAL, where readers can fail with SQLITE_LOCKED against the
-        // writer (busy_timeout does not retry that): one pool serves both.
-        let reads = if is_in_memory_url(url) {
-            pool.clone()
-        } else {
-            // The file exists and is migrated now; query_only makes a write
-            // sent here by mistake an error instead of a second writer.
-            SqlitePoolOptions::new()
-                .max_connections(8)
-                .connect_with(read_options)
-                .await?
-        };
+        let opened = backend::connect(url, max_bytes).await?;
         Ok(Store {
-            pool,
-            reads,
-            read_only: false,
+            pool: opened.pool,
+            reads: opened.reads,
+            backend: opened.backend,
+            url: (opened.backend == Backend::Postgres).then(|| Arc::from(url)),
+            read_only: opened.read_only,
             generations: Arc::default(),
         })
     }
 
-    /// A database opened with `?mode=ro` (a backup being browsed, a
-    /// read-only mount): every read works, every write fails with
-    /// SQLite's read-only error. Its schema must be current, since
-    /// migrating would write.
-    async fn open_read_only(url: &str) -> Result<Self, StoreError> {
-        let options = SqliteConnectOptions::from_str(url)?
-            .read_only(true)
-            .busy_timeout(Duration::from_secs(10));
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .connect_with(options)
-            .await?;
-        let migrator = sqlx::migrate!("./migrations");
-        let latest = migrator.iter().map(|m| m.version).max().unwrap_or(0);
-        let applied: Option<i64> =
-            sqlx::query_scalar("SELECT MAX(version) FROM _sqlx_migrations WHERE success")
-                .fetch_one(&pool)
-                .await
-                .unwrap_or(None);
-        if applied != Some(latest) {
-            return Err(StoreError::Corrupt(format!(
-                "the read-only database has schema version {applied:?}, this gyrocast needs \
-                 {latest}: open it read-write once to migrate it"
-            )));
+    /// The engine behind this store.
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// A transaction that writes after it reads (a dedupe check, a queue
+    /// count) and so must not interleave with another such writer:
+    /// SQLite's `BEGIN IMMEDIATE`, or PostgreSQL's transaction-scoped
+    /// advisory lock.
+    async fn begin_write(&self) -> Result<Transaction<'static, Any>, StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?),
+            Backend::Postgres => {
+                let mut tx = self.pool.begin().await?;
+                sqlx::query("SELECT pg_advisory_xact_lock($1)")
+                    .bind(backend::WRITE_LOCK)
+                    .execute(&mut *tx)
+                    .await?;
+                Ok(tx)
+            }
         }
-        Ok(Store {
-            reads: pool.clone(),
-            pool,
-            read_only: true,
-            generations: Arc::default(),
-        })
     }
 
     /// The data generation: it changes whenever any runs or frames change.
-    pub fn generation(&self) -> u64 {
-        self.generations.global()
+    /// On PostgreSQL it is read from the database, so it also moves with
+    /// the changes other nodes make.
+    pub async fn generation(&self) -> Result<u64, StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(self.generations.global()),
+            Backend::Postgres => generations::shared_of(&self.reads, "").await,
+        }
     }
 
     /// The generation of one serial's runs and frames.
-    pub fn serial_generation(&self, serial: &str) -> u64 {
-        self.generations.of(serial)
+    pub async fn serial_generation(&self, serial: &str) -> Result<u64, StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(self.generations.of(serial)),
+            Backend::Postgres => generations::shared_of(&self.reads, serial).await,
+        }
     }
 
+    /// Marks a committed change to `serial` in this process's counters
+    /// (SQLite: one process writes, so they are the truth).
     fn bump_generation(&self, serial: &str) {
         self.generations.bump(serial);
+    }
+
+    /// Marks a change to `serial` inside the transaction that makes it
+    /// (PostgreSQL: the shared counters become visible with the change).
+    async fn bump_generation_in(
+        &self,
+        tx: &mut Transaction<'_, Any>,
+        serial: &str,
+    ) -> Result<(), StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(()),
+            Backend::Postgres => generations::bump_shared(tx, serial).await,
+        }
+    }
+
+    /// Tells idle workers on every node that jobs were queued: a NOTIFY
+    /// that PostgreSQL delivers when `tx` commits. SQLite's workers share
+    /// the process and are woken by the HTTP layer.
+    async fn announce_jobs_in(&self, tx: &mut Transaction<'_, Any>) -> Result<(), StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(()),
+            Backend::Postgres => notify::announce_jobs(tx).await,
+        }
+    }
+
+    /// A subscription to [`Store::announce_jobs_in`]'s wake-ups from every
+    /// node; `None` on SQLite.
+    pub async fn job_wakeups(&self) -> Result<Option<notify::JobWakeups>, StoreError> {
+        match (&self.backend, &self.url) {
+            (Backend::Postgres, Some(url)) => Ok(Some(notify::JobWakeups::listen(url).await?)),
+            _ => Ok(None),
+        }
+    }
+
+    /// How long an idle worker sleeps before it looks at the queue again.
+    /// On PostgreSQL a NOTIFY wakes it at once, so this is only a safety
+    /// net, and many workers on many hosts must not poll hard.
+    pub fn idle_poll(&self) -> std::time::Duration {
+        match self.backend {
+            Backend::Sqlite => std::time::Duration::from_millis(500),
+            Backend::Postgres => std::time::Duration::from_secs(5),
+        }
     }
 
     /// True for a database opened with `?mode=ro`.
@@ -224,7 +246,7 @@ impl Store {
         self.read_only
     }
 
-    pub fn pool(&self) -> &SqlitePool {
+    pub fn pool(&self) -> &AnyPool {
         &self.pool
     }
 
@@ -234,9 +256,15 @@ impl Store {
         Ok(())
     }
 
-    /// Consistent online copy of the whole database (`VACUUM INTO`).
+    /// Consistent online copy of the whole database (`VACUUM INTO`); a
+    /// SQLite database only (back PostgreSQL up with `pg_dump`).
     pub async fn backup_to(&self, path: &str) -> Result<(), StoreError> {
-        sqlx::query("VACUUM INTO ?")
+        if self.backend != Backend::Sqlite {
+            return Err(StoreError::Unsupported(
+                "backup of a PostgreSQL database: use pg_dump",
+            ));
+        }
+        sqlx::query("VACUUM INTO $1")
             .bind(path)
             .execute(&self.pool)
             .await?;

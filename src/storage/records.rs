@@ -1,7 +1,7 @@
 //! Rows as the service sees them, read back from the database.
 
 use sqlx::Row;
-use sqlx::sqlite::SqliteRow;
+use sqlx::any::AnyRow;
 
 use super::StoreError;
 use crate::job::{JobError, JobParams, JobStatus};
@@ -42,10 +42,10 @@ pub struct RunRecord {
 
 pub(super) const RUN_COLUMNS: &str = "id, serial, sha256, label, sample_rate_hz, n_samples, axes_json, \
      input_kind, unit, format, scale, frame_s, signal, body_bytes, started_us, created_us, \
-     analysis_json IS NOT NULL AS analysed, method_version";
+     CASE WHEN analysis_json IS NULL THEN 0 ELSE 1 END AS analysed, method_version";
 
 impl RunRecord {
-    pub(super) fn from_row(row: &SqliteRow) -> Result<Self, StoreError> {
+    pub(super) fn from_row(row: &AnyRow) -> Result<Self, StoreError> {
         let axes_json: String = row.try_get("axes_json")?;
         let axes = serde_json::from_str(&axes_json)
             .map_err(|e| StoreError::Corrupt(format!("runs.axes_json: {e}")))?;
@@ -66,15 +66,21 @@ impl RunRecord {
             body_bytes: row.try_get("body_bytes")?,
             started_us: row.try_get("started_us")?,
             created_us: row.try_get("created_us")?,
-            analysed: row.try_get("analysed")?,
-            method_version: row.try_get("method_version")?,
+            analysed: row.try_get::<i64, _>("analysed")? != 0,
+            method_version: row
+                .try_get::<Option<i64>, _>("method_version")?
+                .map(|v| {
+                    u32::try_from(v)
+                        .map_err(|_| StoreError::Corrupt(format!("runs.method_version {v}")))
+                })
+                .transpose()?,
         })
     }
 }
 
 /// A text column of `runs` read back as the type it was written from.
 fn stored<T>(
-    row: &SqliteRow,
+    row: &AnyRow,
     column: &str,
     parse: impl Fn(&str) -> Option<T>,
 ) -> Result<T, StoreError> {
@@ -103,7 +109,7 @@ pub(super) const JOB_COLUMNS: &str = "j.id, j.run_id, r.serial, j.batch_id, j.st
      j.progress, j.attempts, j.max_attempts, j.error_json, j.created_us, j.started_us, j.finished_us";
 
 impl JobRecord {
-    pub(super) fn from_row(row: &SqliteRow) -> Result<Self, StoreError> {
+    pub(super) fn from_row(row: &AnyRow) -> Result<Self, StoreError> {
         let status: String = row.try_get("status")?;
         Ok(JobRecord {
             id: row.try_get("id")?,

@@ -104,7 +104,7 @@ impl Store {
         // transaction that reads, then writes, fails at once with SQLITE_BUSY
         // in WAL mode when another connection writes meanwhile (concurrent
         // uploads answered 500). Taking the write lock first waits instead.
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let mut tx = self.begin_write().await?;
         let depth = queue_depth_in(&mut tx).await?;
         let mut adding = 0i64;
         // Created with the first new run, so a batch is never empty.
@@ -113,8 +113,8 @@ impl Store {
         let mut stored: Vec<(i64, Option<i64>)> = Vec::with_capacity(runs.len());
         for run in runs {
             let existing: Option<(i64, String, Option<String>)> = sqlx::query_as(
-                "SELECT id, sha256, label FROM runs WHERE serial = ?1 AND (sha256 = ?2 OR idempotency_key = ?3) \
-                 ORDER BY sha256 = ?2 DESC LIMIT 1",
+                "SELECT id, sha256, label FROM runs WHERE serial = $1 AND (sha256 = $2 OR idempotency_key = $3) \
+                 ORDER BY sha256 = $2 DESC LIMIT 1",
             )
             .bind(&run.serial)
             .bind(&run.sha256)
@@ -158,13 +158,13 @@ impl Store {
             }
             if batch && batch_id.is_none() {
                 batch_id = Some(
-                    sqlx::query_scalar("INSERT INTO batches (created_us) VALUES (?1) RETURNING id")
+                    sqlx::query_scalar("INSERT INTO batches (created_us) VALUES ($1) RETURNING id")
                         .bind(now)
                         .fetch_one(&mut *tx)
                         .await?,
                 );
             }
-            sqlx::query("INSERT INTO gyros (serial, created_us) VALUES (?1, ?2) ON CONFLICT(serial) DO NOTHING")
+            sqlx::query("INSERT INTO gyros (serial, created_us) VALUES ($1, $2) ON CONFLICT(serial) DO NOTHING")
                 .bind(&run.serial)
                 .bind(now)
                 .execute(&mut *tx)
@@ -174,7 +174,7 @@ impl Store {
             let run_id: i64 = sqlx::query_scalar(
                 "INSERT INTO runs (serial, sha256, idempotency_key, label, sample_rate_hz, n_samples, axes_json, \
                  input_kind, unit, format, scale, frame_s, signal, samples, body_bytes, started_us, created_us) \
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17) RETURNING id",
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17) RETURNING id",
             )
             .bind(&run.serial)
             .bind(&run.sha256)
@@ -207,6 +207,10 @@ impl Store {
             )
             .await?;
             stored.push((run_id, Some(job_id)));
+            self.bump_generation_in(&mut tx, &run.serial).await?;
+        }
+        if adding > 0 {
+            self.announce_jobs_in(&mut tx).await?;
         }
         tx.commit().await?;
         for run in runs {
@@ -237,7 +241,7 @@ impl Store {
 
     pub async fn run(&self, id: i64) -> Result<Option<RunRecord>, StoreError> {
         let row = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {RUN_COLUMNS} FROM runs WHERE id = ?1"
+            "SELECT {RUN_COLUMNS} FROM runs WHERE id = $1"
         )))
         .bind(id)
         .fetch_optional(&self.reads)
@@ -248,7 +252,7 @@ impl Store {
     /// Runs of a serial, oldest first.
     pub async fn runs_of(&self, serial: &str) -> Result<Vec<RunRecord>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {RUN_COLUMNS} FROM runs WHERE serial = ?1 ORDER BY started_us, id"
+            "SELECT {RUN_COLUMNS} FROM runs WHERE serial = $1 ORDER BY started_us, id"
         )))
         .bind(serial)
         .fetch_all(&self.reads)
@@ -265,11 +269,11 @@ impl Store {
         serial: Option<&str>,
     ) -> Result<Vec<RunRecord>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {RUN_COLUMNS} FROM runs WHERE method_version < ?1 AND (?2 IS NULL OR serial = ?2) \
+            "SELECT {RUN_COLUMNS} FROM runs WHERE method_version < $1 AND ($2 IS NULL OR serial = $2) \
              AND NOT EXISTS (SELECT 1 FROM jobs j WHERE j.run_id = runs.id AND j.status IN ('queued', 'running')) \
              ORDER BY serial, started_us, id"
         )))
-        .bind(current)
+        .bind(i64::from(current))
         .bind(serial)
         .fetch_all(&self.reads)
         .await?;
@@ -278,7 +282,7 @@ impl Store {
 
     /// The stored samples of a run (internal scale, axis after axis).
     pub async fn samples(&self, run_id: i64) -> Result<Option<Vec<u8>>, StoreError> {
-        Ok(sqlx::query_scalar("SELECT samples FROM runs WHERE id = ?1")
+        Ok(sqlx::query_scalar("SELECT samples FROM runs WHERE id = $1")
             .bind(run_id)
             .fetch_optional(&self.reads)
             .await?)
@@ -287,7 +291,7 @@ impl Store {
     /// The analysis JSON of the run's last successful job.
     pub async fn analysis_json(&self, run_id: i64) -> Result<Option<String>, StoreError> {
         let v: Option<Option<String>> =
-            sqlx::query_scalar("SELECT analysis_json FROM runs WHERE id = ?1")
+            sqlx::query_scalar("SELECT analysis_json FROM runs WHERE id = $1")
                 .bind(run_id)
                 .fetch_optional(&self.reads)
                 .await?;
@@ -309,10 +313,13 @@ impl Store {
     pub async fn delete_run(&self, run_id: i64) -> Result<Option<String>, StoreError> {
         let mut tx = self.pool.begin().await?;
         let serial: Option<String> =
-            sqlx::query_scalar("DELETE FROM runs WHERE id = ?1 RETURNING serial")
+            sqlx::query_scalar("DELETE FROM runs WHERE id = $1 RETURNING serial")
                 .bind(run_id)
                 .fetch_optional(&mut *tx)
                 .await?;
+        if let Some(serial) = &serial {
+            self.bump_generation_in(&mut tx, serial).await?;
+        }
         tx.commit().await?;
         if let Some(serial) = &serial {
             self.bump_generation(serial);
@@ -322,7 +329,7 @@ impl Store {
 
     pub async fn latest_job_for_run(&self, run_id: i64) -> Result<Option<JobRecord>, StoreError> {
         let row = sqlx::query(AssertSqlSafe(format!(
-            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.run_id = ?1 ORDER BY j.id DESC LIMIT 1"
+            "SELECT {JOB_COLUMNS} FROM jobs j JOIN runs r ON r.id = j.run_id WHERE j.run_id = $1 ORDER BY j.id DESC LIMIT 1"
         )))
         .bind(run_id)
         .fetch_optional(&self.reads)
@@ -332,7 +339,7 @@ impl Store {
 
     /// Ids of a serial's runs, oldest first.
     pub async fn run_ids_of(&self, serial: &str) -> Result<Vec<i64>, StoreError> {
-        let rows = sqlx::query("SELECT id FROM runs WHERE serial = ?1 ORDER BY started_us, id")
+        let rows = sqlx::query("SELECT id FROM runs WHERE serial = $1 ORDER BY started_us, id")
             .bind(serial)
             .fetch_all(&self.reads)
             .await?;

@@ -44,6 +44,10 @@ pub struct DeliveryConfig {
     /// Deliveries in flight at once to one `host:port`.
     pub per_target: usize,
     pub senders: Senders,
+    /// This process's name on the deliveries it claims.
+    pub owner: String,
+    /// How long a claim lasts: longer than any one attempt takes.
+    pub lease: Duration,
 }
 
 #[derive(Debug, Error)]
@@ -232,14 +236,27 @@ pub async fn run_deliveries(
         let mut passed_over = false;
         let free = cap.saturating_sub(flights.len());
         if free > 0 {
+            let now = now_us();
+            let lease_until = now + i64::try_from(config.lease.as_micros()).unwrap_or(i64::MAX / 2);
             match store
-                .due_deliveries(now_us(), free as i64, &flights.busy(per_target))
+                .claim_deliveries(
+                    &config.owner,
+                    now,
+                    lease_until,
+                    free as i64,
+                    &flights.busy(per_target),
+                )
                 .await
             {
                 Ok(due) => {
                     for d in due {
                         if !flights.has_room(&d.target, per_target) {
                             passed_over = true;
+                            if let Err(e) =
+                                store.release_deliveries(&config.owner, Some(d.id)).await
+                            {
+                                tracing::warn!(error = %e, "could not hand back a webhook delivery");
+                            }
                             continue;
                         }
                         let (id, target) = (d.id, d.target.clone());
@@ -274,6 +291,9 @@ pub async fn run_deliveries(
         }
     }
     tasks.shutdown().await;
+    if let Err(e) = store.release_deliveries(&config.owner, None).await {
+        tracing::warn!(error = %e, "could not hand back claimed webhook deliveries");
+    }
     Ok(())
 }
 

@@ -39,6 +39,8 @@ pub async fn run_workers(
     grace: Duration,
 ) {
     let mut handles = Vec::new();
+    let listener = spawn_wakeup_listener(&store, wake.clone(), shutdown.clone()).await;
+    let idle_poll = store.idle_poll();
     for _ in 0..config.concurrency.max(1) {
         let ctx = Ctx {
             store: store.clone(),
@@ -53,9 +55,14 @@ pub async fn run_workers(
                 if *stop.borrow() {
                     break;
                 }
+                // Registered before the claim, so a wake-up sent while the
+                // queue is being read is not missed.
+                let notified = wake.notified();
+                tokio::pin!(notified);
+                notified.as_mut().enable();
                 let pause = match ctx.next().await {
                     Ok(Turn::Worked) => continue,
-                    Ok(Turn::Idle) => Duration::from_millis(500),
+                    Ok(Turn::Idle) => idle_poll,
                     Ok(Turn::StorageDown) => STORAGE_BACKOFF,
                     Err(e) => {
                         tracing::warn!(error = %e, "worker could not claim a job");
@@ -67,7 +74,7 @@ pub async fn run_workers(
                     }
                 };
                 tokio::select! {
-                    _ = wake.notified(), if pause < STORAGE_BACKOFF => {}
+                    _ = &mut notified, if pause < STORAGE_BACKOFF => {}
                     _ = tokio::time::sleep(pause) => {}
                     _ = stop.changed() => {}
                 }
@@ -97,11 +104,44 @@ pub async fn run_workers(
         tracing::warn!("jobs still running after the grace period; handing them back to the queue");
     }
     sweeper.abort();
+    if let Some(listener) = listener {
+        listener.abort();
+    }
     match store.release(&config.owner).await {
         Ok(n) if n > 0 => tracing::info!(jobs = n, "released held jobs to the queue"),
         Ok(_) => {}
         Err(e) => tracing::warn!(error = %e, "could not release held jobs"),
     }
+}
+
+/// On PostgreSQL, a task that wakes this process's idle workers whenever
+/// any node queues jobs; `None` on SQLite (the HTTP layer wakes them).
+async fn spawn_wakeup_listener(
+    store: &Store,
+    wake: Arc<Notify>,
+    mut stop: watch::Receiver<bool>,
+) -> Option<tokio::task::JoinHandle<()>> {
+    let mut wakeups = match store.job_wakeups().await {
+        Ok(w) => w?,
+        Err(e) => {
+            tracing::warn!(error = %e, "cannot listen for queued jobs; workers poll instead");
+            return None;
+        }
+    };
+    Some(tokio::spawn(async move {
+        loop {
+            tokio::select! {
+                got = wakeups.next() => match got {
+                    Ok(()) => wake.notify_waiters(),
+                    Err(e) => {
+                        tracing::warn!(error = %e, "job wake-ups interrupted");
+                        tokio::time::sleep(Duration::from_secs(1)).await;
+                    }
+                },
+                _ = stop.changed() => break,
+            }
+        }
+    }))
 }
 
 async fn futures_join(handles: Vec<tokio::task::JoinHandle<()>>) {
