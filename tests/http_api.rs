@@ -18,6 +18,58 @@ use reqwest::StatusCode;
 use reqwest::header::HeaderMap;
 use serde_json::Value;
 
+/// Makes each named test `async fn NAME(app: TestApp)` two tests,
+/// `NAME::sqlite` and `NAME::postgres`: the same steps on a server over a
+/// SQLite file and over a fresh PostgreSQL database. The PostgreSQL one
+/// returns at once, after one printed notice, when no server can be
+/// started (CI sets `GYROCAST_REQUIRE_POSTGRES=1`, which fails instead).
+/// `NAME with TWEAK` adjusts both servers' config.
+macro_rules! on_both_backends {
+    ($($name:ident $(with $tweak:expr)?),* $(,)?) => {$(
+        mod $name {
+            use super::*;
+
+            #[allow(unused_variables)]
+            fn tweak(config: &mut gyrocast::server::ServeConfig) {
+                $(($tweak)(config);)?
+            }
+
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn sqlite() {
+                super::$name(common::spawn_app_in(tempfile::tempdir().unwrap(), tweak).await).await;
+            }
+
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn postgres() {
+                if let Some(app) = common::spawn_postgres_app_with(tweak).await {
+                    super::$name(app).await;
+                }
+            }
+        }
+    )*};
+}
+
+on_both_backends!(
+    upload_answers_202_with_the_stored_run_and_its_queued_job,
+    a_finished_job_shows_its_attempt_and_the_run_is_analysed,
+    reposting_the_same_upload_is_200_with_the_same_run_and_no_job,
+    idempotency_key_replays_the_run_and_refuses_another_body,
+    history_equals_the_cli_frame_coefficients,
+    stored_analysis_is_the_cli_json,
+    classic_forecast_with_a_holdout_equals_a_plain_gm11,
+    overlapping_frames_are_graded_a_frame_apart,
+    improved_forecast_grade_follows_its_c_ratio,
+    fleet_and_gyro_list_show_the_uploaded_gyro,
+    gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404,
+    a_multipart_upload_of_two_recordings_is_one_batch,
+    reanalysis_makes_one_job_per_run_and_replaces_the_history,
+    deleting_a_run_removes_its_frames_and_refreshes_the_forecasts,
+    health_readiness_and_metrics_answer_after_a_job,
+    a_graceful_restart_on_the_same_database_changes_no_answer,
+    concurrent_uploads_are_all_accepted,
+    a_queued_job_can_be_canceled with |c: &mut gyrocast::server::ServeConfig| c.workers = 1,
+);
+
 const AXES: [&str; 3] = ["x", "y", "z"];
 const COEFS: [&str; 5] = ["Q", "N", "B", "K", "R"];
 
@@ -42,38 +94,6 @@ async fn upload(
         "/v1/gyros/{serial}/runs",
     )
     .await
-}
-
-/// A 3-axis recording of angle increments in arcsec at 500 Hz.
-fn simulate(dir: &Path, name: &str, duration_s: u32, seed: u32) -> Vec<u8> {
-    let dur = duration_s.to_string();
-    let seed = seed.to_string();
-    common::sim::simulated(
-        dir,
-        name,
-        &[
-            "--rate",
-            "500",
-            "--duration-s",
-            &dur,
-            "--input",
-            "increment",
-            "--unit",
-            "arcsec",
-            "--q",
-            "0.5",
-            "--n",
-            "0.01",
-            "--b",
-            "0.005",
-            "--k",
-            "0.02",
-            "--drift",
-            "N=linear:0.03",
-            "--seed",
-            &seed,
-        ],
-    )
 }
 
 /// `gyrocast analyze` on the same file with the same flags.
@@ -216,7 +236,7 @@ fn q_a() -> String {
 
 /// GYRO-A's recording, written to `files`/a.csv: 240 s, 12 frames of 20 s.
 fn body_a(files: &Path) -> Vec<u8> {
-    simulate(files, "a.csv", 240, 1)
+    common::sim::drifting_increments(files, "a.csv", 240, 1)
 }
 
 /// GYRO-A's run uploaded and its job succeeded: (run id, job id).
@@ -234,11 +254,11 @@ fn runs_i(files: &Path) -> [(String, Vec<u8>); 2] {
     [
         (
             format!("{UPLOAD_Q}&started_at=2026-01-02T00:00:00Z"),
-            simulate(files, "i1.csv", 40, 7),
+            common::sim::drifting_increments(files, "i1.csv", 40, 7),
         ),
         (
             format!("{UPLOAD_Q}&started_at=2026-01-03T00:00:00Z"),
-            simulate(files, "i2.csv", 40, 8),
+            common::sim::drifting_increments(files, "i2.csv", 40, 8),
         ),
     ]
 }
@@ -255,8 +275,8 @@ async fn analysed_runs_i(app: &TestApp, files: &Path) {
 /// GYRO-B's two 120 s recordings (6 frames of 20 s each) as one multipart
 /// upload started 2026-02-01.
 async fn post_batch_b(app: &TestApp, files: &Path) -> (StatusCode, HeaderMap, Value) {
-    let b1 = simulate(files, "b1.csv", 120, 3);
-    let b2 = simulate(files, "b2.csv", 120, 4);
+    let b1 = common::sim::drifting_increments(files, "b1.csv", 120, 3);
+    let b2 = common::sim::drifting_increments(files, "b2.csv", 120, 4);
     let part = |bytes: Vec<u8>, name: &str| {
         reqwest::multipart::Part::bytes(bytes)
             .file_name(name.to_string())
@@ -348,9 +368,7 @@ async fn delete_run(app: &TestApp, run_id: i64) -> (StatusCode, Value) {
 
 // ---- Uploads, jobs and their deduplication ---------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn upload_answers_202_with_the_stored_run_and_its_queued_job() {
-    let app = common::spawn_app().await;
+async fn upload_answers_202_with_the_stored_run_and_its_queued_job(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let body_a = body_a(files.path());
     let (status, headers, created) = upload(&app, "GYRO-A", &q_a(), body_a.clone(), None).await;
@@ -390,9 +408,7 @@ async fn upload_answers_202_with_the_stored_run_and_its_queued_job() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_finished_job_shows_its_attempt_and_the_run_is_analysed() {
-    let app = common::spawn_app().await;
+async fn a_finished_job_shows_its_attempt_and_the_run_is_analysed(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (status, _, created) = upload(&app, "GYRO-A", &q_a(), body_a(files.path()), None).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{created}");
@@ -409,9 +425,7 @@ async fn a_finished_job_shows_its_attempt_and_the_run_is_analysed() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn reposting_the_same_upload_is_200_with_the_same_run_and_no_job() {
-    let app = common::spawn_app().await;
+async fn reposting_the_same_upload_is_200_with_the_same_run_and_no_job(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (run_id, job_id) = analysed_run_a(&app, files.path()).await;
 
@@ -425,11 +439,9 @@ async fn reposting_the_same_upload_is_200_with_the_same_run_and_no_job() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn idempotency_key_replays_the_run_and_refuses_another_body() {
+async fn idempotency_key_replays_the_run_and_refuses_another_body(app: TestApp) {
     // A retried upload with the key is the same run; the key reused for
     // another body is refused and stores nothing.
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     let [(q_i1, body_i1), (q_i2, body_i2)] = runs_i(files.path());
     let jobs_before = job_count(&app).await;
@@ -482,9 +494,7 @@ async fn idempotency_key_replays_the_run_and_refuses_another_body() {
 
 // ---- Histories and the stored analysis -------------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn history_equals_the_cli_frame_coefficients() {
-    let app = common::spawn_app().await;
+async fn history_equals_the_cli_frame_coefficients(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (run_id, _) = analysed_run_a(&app, files.path()).await;
     let cli = cli_analysis(&files.path().join("a.csv"), "20");
@@ -542,9 +552,7 @@ async fn history_equals_the_cli_frame_coefficients() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn stored_analysis_is_the_cli_json() {
-    let app = common::spawn_app().await;
+async fn stored_analysis_is_the_cli_json(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (run_id, _) = analysed_run_a(&app, files.path()).await;
     let cli = cli_analysis(&files.path().join("a.csv"), "20");
@@ -563,9 +571,7 @@ async fn stored_analysis_is_the_cli_json() {
 
 // ---- Forecasts --------------------------------------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
-    let app = common::spawn_app().await;
+async fn classic_forecast_with_a_holdout_equals_a_plain_gm11(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     let holdout = 3;
@@ -642,11 +648,9 @@ async fn classic_forecast_with_a_holdout_equals_a_plain_gm11() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn overlapping_frames_are_graded_a_frame_apart() {
+async fn overlapping_frames_are_graded_a_frame_apart(app: TestApp) {
     // 20 s frames every 5 s share samples with three neighbours: the
     // forecast resamples blocks of 4 and grades every 4th held-out point.
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     let resp = app
@@ -680,10 +684,8 @@ async fn overlapping_frames_are_graded_a_frame_apart() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn improved_forecast_grade_follows_its_c_ratio() {
+async fn improved_forecast_grade_follows_its_c_ratio(app: TestApp) {
     // The validation grade follows its C (Table 2).
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     let holdout = 3;
@@ -707,9 +709,7 @@ async fn improved_forecast_grade_follows_its_c_ratio() {
 
 // ---- Fleet and gyro views ---------------------------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn fleet_and_gyro_list_show_the_uploaded_gyro() {
-    let app = common::spawn_app().await;
+async fn fleet_and_gyro_list_show_the_uploaded_gyro(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     let fleet = get_ok(&app, "/v1/fleet", "/v1/fleet").await;
@@ -732,9 +732,7 @@ async fn fleet_and_gyro_list_show_the_uploaded_gyro() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404() {
-    let app = common::spawn_app().await;
+async fn gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     let cli = cli_analysis(&files.path().join("a.csv"), "20");
@@ -765,9 +763,7 @@ async fn gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404() {
 
 // ---- Batches, reanalysis, deletion ------------------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_multipart_upload_of_two_recordings_is_one_batch() {
-    let app = common::spawn_app().await;
+async fn a_multipart_upload_of_two_recordings_is_one_batch(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (status, headers, batch) = post_batch_b(&app, files.path()).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{batch}");
@@ -793,10 +789,8 @@ async fn a_multipart_upload_of_two_recordings_is_one_batch() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn reanalysis_makes_one_job_per_run_and_replaces_the_history() {
+async fn reanalysis_makes_one_job_per_run_and_replaces_the_history(app: TestApp) {
     // 10 s frames instead of 20 s.
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     let (_, b_runs) = analysed_batch_b(&app, files.path()).await;
     let jobs_before = job_count(&app).await;
@@ -855,10 +849,8 @@ async fn reanalysis_makes_one_job_per_run_and_replaces_the_history() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts() {
+async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts(app: TestApp) {
     // On GYRO-B's batch reanalysed with 10 s frames: 12 frames per run.
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     let (_, b_runs) = analysed_batch_b(&app, files.path()).await;
     reanalysed_b(&app).await;
@@ -939,9 +931,7 @@ async fn fleet_row(app: &TestApp, query: &str, serial: &str) -> Value {
 
 // ---- Operations and restarts ------------------------------------------------
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn health_readiness_and_metrics_answer_after_a_job() {
-    let app = common::spawn_app().await;
+async fn health_readiness_and_metrics_answer_after_a_job(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     analysed_run_a(&app, files.path()).await;
     assert_eq!(get_ok(&app, "/healthz", "/healthz").await["status"], "ok");
@@ -959,11 +949,9 @@ async fn health_readiness_and_metrics_answer_after_a_job() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_graceful_restart_on_the_same_database_changes_no_answer() {
+async fn a_graceful_restart_on_the_same_database_changes_no_answer(app: TestApp) {
     // Every kind of state: an analysed run, runs with Idempotency-Keys, a
     // batch, its reanalysis and a deleted run.
-    let app = common::spawn_app().await;
     let files = tempfile::tempdir().unwrap();
     let (run_id, _) = analysed_run_a(&app, files.path()).await;
     analysed_runs_i(&app, files.path()).await;
@@ -1007,8 +995,7 @@ async fn a_graceful_restart_on_the_same_database_changes_no_answer() {
     for (route, path) in &snapshot_paths {
         before.push(get_ok(&app, route, path).await);
     }
-    let dir = app.stop().await;
-    let app = common::spawn_app_in(dir, |_| {}).await;
+    let app = app.restart().await;
     for ((route, path), was) in snapshot_paths.iter().zip(&before) {
         let now = get_ok(&app, route, path).await;
         assert_eq!(&now, was, "GET {path} changed across the restart");
@@ -1017,17 +1004,15 @@ async fn a_graceful_restart_on_the_same_database_changes_no_answer() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_queued_job_can_be_canceled() {
-    // One worker: while it reanalyses the first run with heavily
-    // overlapping frames (seconds of work), the next upload waits.
-    let app = common::spawn_app_in(tempfile::tempdir().unwrap(), |c| c.workers = 1).await;
+/// One worker: while it reanalyses the first run with heavily overlapping
+/// frames (seconds of work), the next upload waits.
+async fn a_queued_job_can_be_canceled(app: TestApp) {
     let files = tempfile::tempdir().unwrap();
     let (status, _, first) = upload(
         &app,
         "GYRO-C",
         UPLOAD_Q,
-        simulate(files.path(), "c1.csv", 60, 11),
+        common::sim::drifting_increments(files.path(), "c1.csv", 60, 11),
         None,
     )
     .await;
@@ -1046,7 +1031,7 @@ async fn a_queued_job_can_be_canceled() {
         &app,
         "GYRO-C",
         UPLOAD_Q,
-        simulate(files.path(), "c2.csv", 40, 12),
+        common::sim::drifting_increments(files.path(), "c2.csv", 40, 12),
         None,
     )
     .await;
@@ -1108,14 +1093,13 @@ async fn a_queued_job_can_be_canceled() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn concurrent_uploads_are_all_accepted() {
+async fn concurrent_uploads_are_all_accepted(app: TestApp) {
     // Many rigs uploading at once while the workers write results: every
     // upload is stored (none answered 500 "database is locked").
-    let app = std::sync::Arc::new(common::spawn_app().await);
+    let app = std::sync::Arc::new(app);
     let files = tempfile::tempdir().unwrap();
     let bodies: Vec<Vec<u8>> = (0..16)
-        .map(|i| simulate(files.path(), &format!("s{i}.csv"), 40, 100 + i))
+        .map(|i| common::sim::drifting_increments(files.path(), &format!("s{i}.csv"), 40, 100 + i))
         .collect();
     let mut tasks = Vec::new();
     for (i, body) in bodies.into_iter().enumerate() {

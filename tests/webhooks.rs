@@ -925,3 +925,69 @@ fn bad_allow_entries_name_the_flag() {
         );
     }
 }
+
+/// Two API nodes on one PostgreSQL database both send webhooks: each
+/// delivery is claimed by one of them, so the receiver sees every attempt
+/// exactly once, and as many attempts as the job records.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_nodes_on_postgres_send_each_attempt_once() {
+    const JOBS: usize = 8;
+    let Some(pg) = common::postgres::server() else {
+        return;
+    };
+    let db = pg.fresh_database();
+    let hook = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let hook_url = format!("http://{}/hook", hook.local_addr().unwrap());
+    // The first two requests fail, so retries are claimed too.
+    let seen = receiver(hook, vec![500, 500]).await;
+    let tweak = |c: &mut gyrocast::server::ServeConfig| {
+        c.webhook_secret = Some("two-nodes".into());
+        c.webhook_backoff.base = Duration::from_millis(100);
+        c.webhook_allow = vec!["127.0.0.1".parse().unwrap()];
+        c.workers = 1;
+    };
+    let a = common::spawn_app_on(tempfile::tempdir().unwrap(), db.clone(), tweak).await;
+    let b = common::spawn_app_on(tempfile::tempdir().unwrap(), db, tweak).await;
+    let mut ids = Vec::new();
+    for i in 0..JOBS {
+        let node = if i % 2 == 0 { &a } else { &b };
+        let body = recording(node.dir.path(), 100 + i as u32);
+        ids.push(upload(&node.client, &node.base, body, &hook_url).await);
+    }
+    let mut recorded = 0;
+    for id in &ids {
+        let job = wait_for(
+            &a.client,
+            &a.base,
+            *id,
+            Duration::from_secs(120),
+            "delivered",
+            |j| j["callback"]["state"] == "delivered",
+        )
+        .await;
+        recorded += job["callback"]["attempt_count"].as_u64().unwrap();
+    }
+    let seen = seen.lock().unwrap().clone();
+    let mut per_delivery = std::collections::BTreeMap::<String, usize>::new();
+    for (headers, _) in &seen {
+        let id = headers["x-gyrocast-delivery"].to_str().unwrap().to_string();
+        *per_delivery.entry(id).or_default() += 1;
+    }
+    assert_eq!(
+        per_delivery.len(),
+        JOBS,
+        "one delivery per job: {per_delivery:?}"
+    );
+    assert_eq!(
+        seen.len() as u64,
+        recorded,
+        "every attempt sent once and recorded once"
+    );
+    assert_eq!(
+        seen.len(),
+        JOBS + 2,
+        "two refused attempts, then one success each"
+    );
+    a.stop().await;
+    b.stop().await;
+}

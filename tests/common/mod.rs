@@ -1,11 +1,13 @@
 //! Test support shared by the HTTP integration tests: a real server on
-//! port 0 with a temporary SQLite file (zero2prod's `spawn_app`), and the
-//! spawned binary for crash tests. HTTP helpers on a [`TestApp`] are in
+//! port 0 with a temporary SQLite file (zero2prod's `spawn_app`) or a fresh
+//! database on a throwaway PostgreSQL server ([`spawn_postgres_app`],
+//! [`postgres`]), and the spawned binary for crash tests. HTTP helpers on a [`TestApp`] are in
 //! [`api`], recordings to upload in [`sim`].
 #![allow(dead_code)]
 
 pub mod api;
 pub mod openapi;
+pub mod postgres;
 pub mod sim;
 
 use std::io::{BufRead, BufReader};
@@ -19,6 +21,8 @@ use tokio::sync::oneshot;
 /// A server running inside the test process.
 pub struct TestApp {
     pub base: String,
+    /// The database URL the server runs on.
+    pub db: String,
     pub client: reqwest::Client,
     pub dir: tempfile::TempDir,
     stop: Option<oneshot::Sender<()>>,
@@ -32,6 +36,14 @@ impl TestApp {
 
     pub fn db_path(&self) -> PathBuf {
         self.dir.path().join("test.db")
+    }
+
+    /// Stops the server gracefully and starts a new one on the same
+    /// database (and directory).
+    pub async fn restart(self) -> TestApp {
+        let db = self.db.clone();
+        let dir = self.stop().await;
+        spawn_app_on(dir, db, |_| {}).await
     }
 
     /// Graceful shutdown; waits until the server has stopped and hands
@@ -70,17 +82,42 @@ pub async fn spawn_app() -> TestApp {
     spawn_app_in(tempfile::tempdir().expect("temp dir"), |_| {}).await
 }
 
-/// Starts a server on the database in `dir`, letting `tweak` adjust the config.
+/// Starts a server on a fresh database of the throwaway PostgreSQL server;
+/// `None` (after one printed notice) when no server can be started.
+pub async fn spawn_postgres_app() -> Option<TestApp> {
+    spawn_postgres_app_with(|_| {}).await
+}
+
+/// [`spawn_postgres_app`], letting `tweak` adjust the config.
+pub async fn spawn_postgres_app_with(tweak: impl FnOnce(&mut ServeConfig)) -> Option<TestApp> {
+    let db = postgres::server()?.fresh_database();
+    let dir = tempfile::tempdir().expect("temp dir");
+    Some(spawn_app_on(dir, db, tweak).await)
+}
+
+/// Starts a server on the SQLite database in `dir`, letting `tweak` adjust
+/// the config.
 pub async fn spawn_app_in(dir: tempfile::TempDir, tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
+    let db = format!("sqlite://{}", dir.path().join("test.db").display());
+    spawn_app_on(dir, db, tweak).await
+}
+
+/// Starts a server on the database `db`, with `dir` as its directory.
+pub async fn spawn_app_on(
+    dir: tempfile::TempDir,
+    db: String,
+    tweak: impl FnOnce(&mut ServeConfig),
+) -> TestApp {
     let mut config = ServeConfig {
         addr: "127.0.0.1:0".into(),
-        db: format!("sqlite://{}", dir.path().join("test.db").display()),
+        db,
         workers: 2,
         lease: Duration::from_secs(2),
         shutdown_grace: Duration::from_secs(10),
         ..ServeConfig::default()
     };
     tweak(&mut config);
+    let db = config.db.clone();
     let app = Application::build(config).await.expect("server builds");
     let addr = app.local_addr().expect("bound");
     let (tx, rx) = oneshot::channel::<()>();
@@ -93,6 +130,7 @@ pub async fn spawn_app_in(dir: tempfile::TempDir, tweak: impl FnOnce(&mut ServeC
     });
     TestApp {
         base: format!("http://{addr}"),
+        db,
         client: program_client(),
         dir,
         stop: Some(tx),
@@ -201,10 +239,15 @@ pub struct ServerProcess {
 }
 
 impl ServerProcess {
+    /// Serves the SQLite file `db`.
     pub fn start(db: &Path, extra: &[&str]) -> Self {
+        Self::start_on(&format!("sqlite://{}", db.display()), extra)
+    }
+
+    /// Serves the database URL `db` (SQLite or PostgreSQL).
+    pub fn start_on(db: &str, extra: &[&str]) -> Self {
         let mut child = Command::new(env!("CARGO_BIN_EXE_gyrocast"))
-            .args(["serve", "--addr", "127.0.0.1:0", "--db"])
-            .arg(format!("sqlite://{}", db.display()))
+            .args(["serve", "--addr", "127.0.0.1:0", "--db", db])
             .args(extra)
             .env("GYROCAST_LOG", "warn")
             .stdout(Stdio::null())

@@ -12,6 +12,41 @@ pub const RATE_Q: &str = "sample_rate_hz=100&input=rate&unit=deg/s&frame_s=20";
 /// The upload parameters of 500 Hz angle increments in arcsec, 20 s frames.
 pub const INCREMENT_Q: &str = "sample_rate_hz=500&input=increment&unit=arcsec&frame_s=20";
 
+/// A 3-axis recording of angle increments in arcsec at 500 Hz, to upload
+/// with [`INCREMENT_Q`]: Q 0.5 arcsec, N 0.01 deg/sqrt(h) drifting up 3 %
+/// over the run (so forecasts have something to follow), B 0.005 deg/h,
+/// K 0.02 deg/h/sqrt(h).
+pub fn drifting_increments(dir: &Path, name: &str, duration_s: u32, seed: u32) -> Vec<u8> {
+    let dur = duration_s.to_string();
+    let seed = seed.to_string();
+    simulated(
+        dir,
+        name,
+        &[
+            "--rate",
+            "500",
+            "--duration-s",
+            &dur,
+            "--input",
+            "increment",
+            "--unit",
+            "arcsec",
+            "--q",
+            "0.5",
+            "--n",
+            "0.01",
+            "--b",
+            "0.005",
+            "--k",
+            "0.02",
+            "--drift",
+            "N=linear:0.03",
+            "--seed",
+            &seed,
+        ],
+    )
+}
+
 /// [`super::simulate`] with `args`, the file read back.
 pub fn simulated(dir: &Path, name: &str, args: &[&str]) -> Vec<u8> {
     let path = super::simulate(dir, name, args);
