@@ -162,6 +162,15 @@ async fn connect_postgres(url: &str) -> Result<Opened, StoreError> {
     let pool = AnyPoolOptions::new()
         .max_connections(16)
         .acquire_timeout(Duration::from_secs(30))
+        .after_connect(|conn, _| {
+            Box::pin(async move {
+                // Floats as text in their shortest exact form (what
+                // [`Backend::exact_real_text`] relies on), whatever the
+                // server's own setting.
+                conn.execute("SET extra_float_digits = 1").await?;
+                Ok(())
+            })
+        })
         .connect(url)
         .await?;
     sqlx::migrate!("./migrations/postgres").run(&pool).await?;
