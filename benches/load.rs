@@ -6,6 +6,16 @@
 //! job succeeds. The burst runs twice: on an open loopback server, then
 //! with a write key (made with the CLI while the server runs) on every
 //! request, as on a lab network.
+//!
+//! All of it runs on SQLite (`serve --db sqlite://...`), then on
+//! PostgreSQL (`serve --db postgres://...`, a fresh database on a
+//! throwaway server from tests/common/postgres.rs, or on the server
+//! `GYROCAST_TEST_POSTGRES_URL` names); when no PostgreSQL server can be
+//! had, a notice is printed and that part is skipped.
+
+#[allow(dead_code)]
+#[path = "../tests/common/postgres.rs"]
+mod postgres;
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -31,10 +41,10 @@ impl Drop for Server {
     }
 }
 
-fn start(db: &Path) -> Server {
+/// `gyrocast serve` on the database URL `db`, default workers.
+fn start(db: &str) -> Server {
     let mut child = Command::new(BIN)
-        .args(["serve", "--addr", "127.0.0.1:0", "--db"])
-        .arg(format!("sqlite://{}", db.display()))
+        .args(["serve", "--addr", "127.0.0.1:0", "--db", db])
         .env("GYROCAST_LOG", "warn")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -100,6 +110,15 @@ async fn wait_final(client: &reqwest::Client, base: &str, id: i64) -> String {
     }
 }
 
+/// The 1-minute load average (from /proc/loadavg), to tell a quiet run
+/// from one that shared the cores with other programs.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".into())
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
     sorted[i.min(sorted.len() - 1)]
@@ -143,8 +162,8 @@ async fn stop_heavy(client: &reqwest::Client, base: &str, heavy: &[i64]) {
     }
 }
 
-/// A write key for the database at `db`, made with the CLI.
-fn create_key(db: &Path) -> String {
+/// A write key for the database URL `db`, made with the CLI.
+fn create_key(db: &str) -> String {
     let out = Command::new(BIN)
         .args([
             "keys",
@@ -154,8 +173,8 @@ fn create_key(db: &Path) -> String {
             "--label",
             "load bench",
             "--db",
+            db,
         ])
-        .arg(format!("sqlite://{}", db.display()))
         .stderr(Stdio::null())
         .output()
         .expect("keys create");
@@ -335,10 +354,14 @@ async fn burst(
     ok
 }
 
-#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
-async fn main() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = start(&dir.path().join("load.db"));
+/// The whole benchmark on the database URL `db`: seeds histories and two
+/// heavy recordings, then runs both bursts. True when both met the targets.
+async fn run_on(backend: &str, db: &str, dir: &Path) -> bool {
+    println!(
+        "{backend}: load average (1 min) {} before the run (the heavy analyses add 2 once they run)",
+        load_average()
+    );
+    let server = start(db);
     let base = server.base.clone();
     let client = reqwest::Client::builder()
         .pool_max_idle_per_host(256)
@@ -351,7 +374,7 @@ async fn main() {
         for r in 0..4 {
             let seed = (10 * g + r + 1).to_string();
             let body = simulate(
-                dir.path(),
+                dir,
                 "h.f64le",
                 &[
                     "--rate",
@@ -362,8 +385,13 @@ async fn main() {
                     "x,y,z",
                     "--n",
                     "0.05",
+                    // B large enough to be resolved in every 20 s frame,
+                    // so that the B histories and forecasts read below
+                    // have points (with B = 0.01 deg/h none has one: the
+                    // coefficient GETs come back empty and the B forecasts
+                    // are 422).
                     "--b",
-                    "0.01",
+                    "10",
                     "--seed",
                     &seed,
                 ],
@@ -386,7 +414,7 @@ async fn main() {
     for h in 0..2 {
         let seed = (100 + h).to_string();
         let body = simulate(
-            dir.path(),
+            dir,
             "big.f64le",
             &[
                 "--rate",
@@ -411,13 +439,20 @@ async fn main() {
         wait_final(&client, &base, v["job"]["id"].as_i64().unwrap()).await;
     }
     println!(
-        "load benchmark (2 heavy analyses running, {UPLOADERS} x 1 MB uploads, {READERS} concurrent readers x {GETS_PER_READER} GETs)"
+        "load benchmark on {backend} (2 heavy analyses running, {UPLOADERS} x 1 MB uploads, {READERS} concurrent readers x {GETS_PER_READER} GETs)"
     );
-    let open = burst(&client, &base, dir.path(), 0, "without API keys").await;
+    let open = burst(
+        &client,
+        &base,
+        dir,
+        0,
+        &format!("{backend}, without API keys"),
+    )
+    .await;
 
     // The same burst once keys exist: every request now has its key looked
     // up and compared (a write key made while the server runs).
-    let key = create_key(&dir.path().join("load.db"));
+    let key = create_key(db);
     let mut auth = reqwest::header::HeaderMap::new();
     auth.insert(
         reqwest::header::AUTHORIZATION,
@@ -428,11 +463,41 @@ async fn main() {
         .default_headers(auth)
         .build()
         .unwrap();
-    let keyed = burst(&client, &base, dir.path(), 1, "with a write key").await;
-    let ok = open && keyed;
-
-    // exit() skips destructors: stop the server first, or it lives on.
+    let keyed = burst(
+        &client,
+        &base,
+        dir,
+        1,
+        &format!("{backend}, with a write key"),
+    )
+    .await;
     drop(server);
+    open && keyed
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    println!(
+        "load benchmark: {} cores",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let sqlite = format!("sqlite://{}", dir.path().join("load.db").display());
+    let mut ok = run_on("SQLite", &sqlite, dir.path()).await;
+    match postgres::server() {
+        Some(pg) => {
+            let db = pg.fresh_database();
+            ok &= run_on("PostgreSQL", &db, dir.path()).await;
+        }
+        None => println!(
+            "PostgreSQL skipped: no server could be started (the reason is printed above); \
+             set GYROCAST_TEST_POSTGRES_URL to measure one"
+        ),
+    }
+    // Every server process was stopped when its run ended (exit() skips
+    // destructors); exit() still runs the atexit handler that stops the
+    // throwaway PostgreSQL server.
+    drop(dir);
     if !ok {
         std::process::exit(1);
     }
