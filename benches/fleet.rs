@@ -10,6 +10,12 @@
 //! crossing probability. The cache of a real gyro also holds the other
 //! four coefficients; the query reads N by its index and never sees them.
 //!
+//! Three figures per size: requests to a node whose fleet copy is current
+//! (the dashboard polling a quiet fleet), requests each after one gyro's
+//! forecasts were rewritten (a busy fleet: the node reads that gyro
+//! again), and the node's first request after its start, which reads the
+//! whole cache.
+//!
 //! PostgreSQL: a throwaway server (tests/common/postgres.rs), or the one
 //! `GYROCAST_TEST_POSTGRES_URL` names; when none can be had, a notice is
 //! printed and only SQLite is measured.
@@ -143,7 +149,7 @@ async fn native_fetch(db: &str) -> Duration {
     use sqlx::Row;
     const SQL: &str = "SELECT serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, \
          path, path_sd, chosen_model FROM forecasts \
-         WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3) ORDER BY serial, axis";
+         WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3)";
     macro_rules! read_all {
         ($rows:expr) => {{
             let mut bytes = 0;
@@ -209,23 +215,70 @@ async fn native_fetch(db: &str) -> Duration {
     percentile(&times, 0.5)
 }
 
-/// Seeds and measures every size on the database `db`.
-async fn measure(backend: &str, db: String) {
+/// A served node on `db`, with its address and a way to stop it.
+struct Node {
+    store: Store,
+    base: String,
+    stop: tokio::sync::oneshot::Sender<()>,
+    server: tokio::task::JoinHandle<Result<(), gyrocast::server::ServerError>>,
+}
+
+async fn start_node(db: &str) -> Node {
     let config = ServeConfig {
         addr: "127.0.0.1:0".into(),
-        db: db.clone(),
+        db: db.to_string(),
         workers: 1,
         ..ServeConfig::default()
     };
     let app = Application::build(config).await.expect("server");
     let store = app.store().clone();
     let base = format!("http://{}", app.local_addr().expect("addr"));
-    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let (stop, rx) = tokio::sync::oneshot::channel::<()>();
     let server = tokio::spawn(app.run_until(async {
         let _ = rx.await;
     }));
+    Node {
+        store,
+        base,
+        stop,
+        server,
+    }
+}
+
+/// Times `rounds` GETs of `url`, each answer checked to be a full one.
+async fn time_gets(
+    client: &reqwest::Client,
+    url: &str,
+    rounds: usize,
+    rows: usize,
+    before_each: impl AsyncFn(usize),
+) -> (Vec<Duration>, usize) {
+    let mut times: Vec<Duration> = Vec::with_capacity(rounds);
+    let mut answer_bytes = 0;
+    for i in 0..rounds {
+        before_each(i).await;
+        let t0 = Instant::now();
+        let resp = client.get(url).send().await.expect("GET");
+        assert!(resp.status().is_success(), "{}", resp.status());
+        let bytes = resp.bytes().await.expect("body");
+        times.push(t0.elapsed());
+        assert!(bytes.len() > 100 * rows, "a full answer");
+        answer_bytes = bytes.len();
+    }
+    times.sort();
+    (times, answer_bytes)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Seeds and measures every size on the database `db`. Each size is
+/// served by a node started after the seeding (the seed writes SQL
+/// directly, which no node's fleet copy would see), so its first request
+/// reads the whole cache, as the first one after a start does.
+async fn measure(backend: &str, db: String) {
     let client = reqwest::Client::new();
-    let url = format!("{base}/v1/fleet?coef=N&horizon=30&threshold=0.0041");
     let c = cached();
     let mut seeded = 0;
     println!(
@@ -234,10 +287,16 @@ async fn measure(backend: &str, db: String) {
     );
     for (gyros, rounds) in SIZES {
         let t = Instant::now();
-        seed(&store, seeded, gyros, &c).await;
+        let seeder = Store::open(&db).await.expect("seed store");
+        seed(&seeder, seeded, gyros, &c).await;
+        seeder.pool().close().await;
         let seed_s = t.elapsed().as_secs_f64();
         seeded = gyros;
-        // One request first, not counted: the table's pages are read in.
+        let node = start_node(&db).await;
+        let store = node.store.clone();
+        let url = format!("{}/v1/fleet?coef=N&horizon=30&threshold=0.0041", node.base);
+        // The first request reads the whole forecast cache into the node's
+        // copy; it is reported on its own.
         let first = Instant::now();
         let body: serde_json::Value = client
             .get(&url)
@@ -255,21 +314,32 @@ async fn measure(backend: &str, db: String) {
             "rows carry a crossing probability: {}",
             body["rows"][0]
         );
-        let mut times: Vec<Duration> = Vec::with_capacity(rounds);
-        let mut answer_bytes = 0;
-        for _ in 0..rounds {
-            let t0 = Instant::now();
-            let resp = client.get(&url).send().await.expect("GET");
-            assert!(resp.status().is_success(), "{}", resp.status());
-            let bytes = resp.bytes().await.expect("body");
-            times.push(t0.elapsed());
-            assert!(bytes.len() > 100 * rows, "a full answer");
-            answer_bytes = bytes.len();
-        }
-        times.sort();
-        let ms = |d: Duration| d.as_secs_f64() * 1e3;
-        // Where the time goes, in this process: the query with its rows
-        // decoded (`Store::fleet`), then the ranking.
+        let (times, answer_bytes) = time_gets(&client, &url, rounds, rows, async |_| {}).await;
+        // The fleet while it changes: before each request one gyro's nine
+        // forecasts are rewritten, as a finished job does, so the request
+        // reads that gyro again.
+        let refreshed = store
+            .forecasts_of("SN-00000")
+            .await
+            .expect("one gyro's forecasts");
+        let (changing, _) = time_gets(&client, &url, rounds, rows, async |i| {
+            let serial = format!("SN-{:05}", (i * 7919) % gyros);
+            let rewritten: Vec<_> = refreshed
+                .iter()
+                .cloned()
+                .map(|mut f| {
+                    f.serial = serial.clone();
+                    f
+                })
+                .collect();
+            store
+                .replace_forecasts(&serial, &rewritten)
+                .await
+                .expect("rewrite");
+        })
+        .await;
+        // Where a whole read goes, in this process: the query with its
+        // rows decoded (`Store::fleet`), then the ranking.
         let (mut fetch, mut rank) = (Vec::new(), Vec::new());
         for _ in 0..BREAKDOWN_ROUNDS {
             let t = Instant::now();
@@ -279,46 +349,59 @@ async fn measure(backend: &str, db: String) {
                 .expect("fleet rows");
             fetch.push(t.elapsed());
             let t = Instant::now();
-            let ranked = gyrocast::service::fleet::rank(fleet_rows, 30, Some(0.0041));
+            let ranked = gyrocast::service::fleet::rank(
+                fleet_rows.into_iter().map(std::sync::Arc::new),
+                None,
+                30,
+                Some(0.0041),
+            );
             rank.push(t.elapsed());
             assert_eq!(ranked.len(), rows);
         }
         fetch.sort();
         rank.sort();
         let native = native_fetch(&db).await;
-        let p99 = percentile(&times, 0.99);
+        let verdict = |times: &[Duration]| {
+            if gyros < 10_000 {
+                ""
+            } else if ms(times[times.len() - 1]) < 100.0 {
+                "; target (every answer < 100 ms): met"
+            } else {
+                "; target (every answer < 100 ms): NOT met"
+            }
+        };
         println!(
             "GET /v1/fleet on {backend}, {gyros} gyros x 3 axes = {rows} rows, {rounds} requests: \
-             p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms (first, not counted: {:.1} ms; seeded in {seed_s:.1} s){}",
+             p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms{} \
+             (the first after the node's start, which reads the whole cache: {:.1} ms; seeded in {seed_s:.1} s)",
             ms(percentile(&times, 0.50)),
-            ms(p99),
+            ms(percentile(&times, 0.99)),
             ms(times[rounds - 1]),
+            verdict(&times),
             ms(first),
-            if gyros >= 10_000 {
-                if ms(times[rounds - 1]) < 100.0 {
-                    "; target (every answer < 100 ms): met"
-                } else {
-                    "; target (every answer < 100 ms): NOT met"
-                }
-            } else {
-                ""
-            }
         );
         println!(
-            "  of which, medians of {BREAKDOWN_ROUNDS} in-process calls: query + decode {:.1} ms \
+            "  with one gyro's forecasts rewritten before each request: p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms{}",
+            ms(percentile(&changing, 0.50)),
+            ms(percentile(&changing, 0.99)),
+            ms(changing[rounds - 1]),
+            verdict(&changing),
+        );
+        println!(
+            "  a whole read, medians of {BREAKDOWN_ROUNDS} in-process calls: query + decode {:.1} ms \
              (the same query through sqlx's native driver, not Any: {:.1} ms), ranking {:.1} ms; answer {:.0} KiB",
             ms(percentile(&fetch, 0.5)),
             ms(native),
             ms(percentile(&rank, 0.5)),
             answer_bytes as f64 / 1024.0
         );
+        let _ = node.stop.send(());
+        let _ = node.server.await;
     }
     println!(
         "{backend}: load average (1 min) {} at the end",
         load_average()
     );
-    let _ = tx.send(());
-    let _ = server.await;
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]

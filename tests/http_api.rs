@@ -854,6 +854,9 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts(app: Test
     let files = tempfile::tempdir().unwrap();
     let (_, b_runs) = analysed_batch_b(&app, files.path()).await;
     reanalysed_b(&app).await;
+    // Read once before the delete: the node keeps a copy of what the fleet
+    // ranks, which the delete must not leave stale.
+    let before = fleet_row(&app, "/v1/fleet?axis=x&coef=N&model=classic", "GYRO-B").await;
 
     let (status, deleted) = delete_run(&app, b_runs[0]).await;
     assert_eq!(status, StatusCode::OK, "{deleted}");
@@ -869,6 +872,7 @@ async fn deleting_a_run_removes_its_frames_and_refreshes_the_forecasts(app: Test
     let series = history_values(&h);
     let (a, _, _) = gm11(&series, 0);
     let row = fleet_row(&app, "/v1/fleet?axis=x&coef=N&model=classic", "GYRO-B").await;
+    assert_ne!(row["trend_a"], before["trend_a"], "a stale fleet copy");
     assert_eq!(row["latest"].as_f64().unwrap(), *series.last().unwrap());
     assert!(
         close(row["trend_a"].as_f64().unwrap(), a, 1e-9),

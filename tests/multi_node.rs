@@ -226,6 +226,10 @@ async fn killed_workers_lose_no_job_and_analyse_none_twice() {
     // run of that gyro; B's very next answer has it.
     let path = "/v1/gyros/MN-0/coefficients?axis=x&coef=N";
     let before = get(&client, &api[1].base, path).await;
+    // So does its fleet view, which it keeps as a copy of the forecast
+    // cache once read.
+    let fleet = "/v1/fleet?coef=N&threshold=0.01";
+    let fleet_before = get(&client, &api[1].base, fleet).await;
     let extra = common::sim::rate_csv(files.path(), "extra.csv", "x,y", 120, Some(99));
     let created = post(&client, &api[0].base, "MN-0", extra, "2026-02-01T00:00:00Z").await;
     let job = created["job"]["id"].as_i64().unwrap();
@@ -243,5 +247,24 @@ async fn killed_workers_lose_no_job_and_analyse_none_twice() {
     }
     let after = get(&client, &api[1].base, path).await;
     assert_ne!(after, before, "node B served a stale cached history");
+    let fleet_after = get(&client, &api[1].base, fleet).await;
+    let mn0 = |answer: &Value| -> Vec<Value> {
+        let rows = answer["rows"].as_array().expect("fleet rows");
+        rows.iter()
+            .filter(|r| r["serial"] == "MN-0")
+            .cloned()
+            .collect()
+    };
+    assert_eq!(mn0(&fleet_after).len(), 2, "axes x and y: {fleet_after}");
+    assert_ne!(
+        mn0(&fleet_after),
+        mn0(&fleet_before),
+        "node B ranked a stale copy of MN-0's forecasts"
+    );
+    assert_eq!(
+        fleet_after,
+        get(&client, &api[0].base, fleet).await,
+        "both nodes rank the same fleet"
+    );
     reference.stop().await;
 }

@@ -425,12 +425,29 @@ pub fn crossing(u: &Uncertainty, centre: &[f64], len: usize, threshold: f64) -> 
 /// mostly its parameters and a persistent misfit, which move all steps
 /// together, so the steps cross nearly as one and the largest step's
 /// probability is the whole path's (a lower bound otherwise).
+///
+/// A normal margin's probability falls as its z-score rises, so the
+/// largest is that of the smallest z: one `erfc` per path, not per step
+/// (the fleet view evaluates this for every gyro axis).
 pub fn exceed_probability(forecast: &[f64], sd: &[f64], threshold: f64) -> f64 {
-    forecast
-        .iter()
-        .zip(sd)
-        .map(|(f, s)| normal_exceed(*f, *s, threshold))
-        .fold(0.0, f64::max)
+    let mut min_z = f64::INFINITY;
+    let mut certain = 0.0_f64;
+    for (f, s) in forecast.iter().zip(sd) {
+        if *s <= 0.0 {
+            certain = certain.max(normal_exceed(*f, *s, threshold));
+        } else {
+            let z = (threshold - f) / s;
+            if z < min_z {
+                min_z = z;
+            }
+        }
+    }
+    let spread = if min_z.is_finite() || min_z == f64::NEG_INFINITY {
+        0.5 * statrs::function::erf::erfc(min_z / std::f64::consts::SQRT_2)
+    } else {
+        0.0
+    };
+    certain.max(spread)
 }
 
 /// P(X > threshold) for X ~ N(mean, sd^2).
@@ -445,6 +462,28 @@ fn normal_exceed(mean: f64, sd: f64, threshold: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-`erfc` form equals the largest per-step probability,
+    /// including steps without spread and steps that are not numbers.
+    #[test]
+    fn exceed_probability_is_the_largest_step_probability() {
+        let cases: [(&[f64], &[f64], f64); 5] = [
+            (&[1.0, 1.2, 1.1], &[0.1, 0.3, 0.05], 1.3),
+            (&[1.0, 2.0], &[0.0, 0.5], 1.5),
+            (&[1.0, 1.6], &[0.2, 0.0], 1.5),
+            (&[f64::NAN, 1.0], &[0.1, 0.1], 1.1),
+            (&[1.0, 1.0], &[0.0, 0.0], 2.0),
+        ];
+        for (f, sd, t) in cases {
+            let per_step = f
+                .iter()
+                .zip(sd)
+                .map(|(f, s)| normal_exceed(*f, *s, t))
+                .fold(0.0, f64::max);
+            assert_eq!(exceed_probability(f, sd, t), per_step, "{f:?} {sd:?} {t}");
+        }
+        assert!((exceed_probability(&[1.0], &[1.0], 1.0) - 0.5).abs() < 1e-15);
+    }
     use crate::grey::models::predict;
     use rand_distr::{Distribution, Normal};
 

@@ -11,6 +11,7 @@ use super::caller::AuthPolicy;
 use super::edge::EdgePolicy;
 use crate::metrics::Metrics;
 use crate::service::QueueLimits;
+use crate::service::fleet_copy::FleetCopies;
 use crate::storage::Store;
 use crate::webhook::WebhookPolicy;
 
@@ -51,6 +52,8 @@ pub struct AppState {
     pub wake: Arc<Notify>,
     pub auth: Arc<AuthPolicy>,
     pub cache: Arc<ResponseCache>,
+    /// This node's copies of the forecast cache that `/v1/fleet` ranks.
+    pub fleet: Arc<FleetCopies>,
     /// Host, Origin and header checks before any route.
     pub edge: Arc<EdgePolicy>,
 }

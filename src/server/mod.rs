@@ -270,6 +270,7 @@ impl Application {
             wake: Arc::new(Notify::new()),
             auth: Arc::new(AuthPolicy::new(beyond_loopback)),
             cache: Arc::default(),
+            fleet: Arc::default(),
             edge: Arc::new(EdgePolicy {
                 loopback_only: !beyond_loopback,
                 allowed_hosts: config.allowed_hosts.clone(),

@@ -5,6 +5,7 @@
 //! (or, without a threshold, to their latest value).
 
 use std::cmp::Ordering;
+use std::sync::Arc;
 
 use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::interval::exceed_probability;
@@ -12,6 +13,7 @@ use crate::grey::{DEFAULT_HORIZON, Model};
 use crate::storage::{FleetRow, Store};
 
 use super::ServiceError;
+use super::fleet_copy::FleetCopies;
 
 /// What a fleet request asks for.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,7 +43,7 @@ impl Default for FleetQuery {
 /// One gyro axis of the ranking.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ranked {
-    pub row: FleetRow,
+    pub row: Arc<FleetRow>,
     /// The forecast `horizon` steps ahead.
     pub at_horizon: f64,
     /// The first step (1-based) whose forecast reaches the threshold.
@@ -54,7 +56,7 @@ pub struct Ranked {
 }
 
 impl Ranked {
-    fn new(row: FleetRow, horizon: usize, threshold: Option<f64>) -> Option<Self> {
+    fn new(row: Arc<FleetRow>, horizon: usize, threshold: Option<f64>) -> Option<Self> {
         let at_horizon = *row.path.get(horizon.checked_sub(1)?)?;
         let first_crossing =
             threshold.and_then(|t| row.path.iter().position(|v| *v >= t).map(|i| i + 1));
@@ -77,39 +79,79 @@ impl Ranked {
         })
     }
 
-    fn riskier_first(a: &Ranked, b: &Ranked) -> Ordering {
-        let crossing = |r: &Ranked| r.first_crossing.unwrap_or(usize::MAX);
-        let p = |r: &Ranked| r.p_exceed.unwrap_or(-1.0);
-        p(b).total_cmp(&p(a))
-            .then_with(|| crossing(a).cmp(&crossing(b)))
-            .then_with(|| b.risk.total_cmp(&a.risk))
-            .then_with(|| a.row.serial.cmp(&b.row.serial))
+    /// What the ranking orders by, riskiest first: the crossing
+    /// probability, the first crossing, the risk, then the row's place in
+    /// (serial, axis) order. A key holds no pointers, so sorting tens of
+    /// thousands of rows never chases a serial's text.
+    fn key(&self, place: usize) -> RankKey {
+        RankKey {
+            p_exceed: self.p_exceed.unwrap_or(-1.0),
+            first_crossing: self.first_crossing.unwrap_or(usize::MAX),
+            risk: self.risk,
+            place,
+        }
     }
 }
 
-/// Ranks cached forecasts, riskiest first. Rows whose cached path is
-/// shorter than the horizon are left out.
-pub fn rank(rows: Vec<FleetRow>, horizon: usize, threshold: Option<f64>) -> Vec<Ranked> {
-    let mut ranked: Vec<Ranked> = rows
+struct RankKey {
+    p_exceed: f64,
+    first_crossing: usize,
+    risk: f64,
+    place: usize,
+}
+
+impl RankKey {
+    fn riskier_first(a: &RankKey, b: &RankKey) -> Ordering {
+        b.p_exceed
+            .total_cmp(&a.p_exceed)
+            .then_with(|| a.first_crossing.cmp(&b.first_crossing))
+            .then_with(|| b.risk.total_cmp(&a.risk))
+            .then_with(|| a.place.cmp(&b.place))
+    }
+}
+
+/// Ranks cached forecasts, riskiest first, optionally of one axis only;
+/// ties go by serial, then axis. Rows whose cached path is shorter than
+/// the horizon are left out.
+pub fn rank(
+    rows: impl IntoIterator<Item = Arc<FleetRow>>,
+    axis: Option<&str>,
+    horizon: usize,
+    threshold: Option<f64>,
+) -> Vec<Ranked> {
+    let mut rows: Vec<Arc<FleetRow>> = rows
+        .into_iter()
+        .filter(|r| axis.is_none_or(|a| r.axis == a))
+        .collect();
+    // Rows usually come in this order already, which the sort sees in one
+    // pass.
+    rows.sort_by(|a, b| (&a.serial, &a.axis).cmp(&(&b.serial, &b.axis)));
+    let ranked: Vec<Ranked> = rows
         .into_iter()
         .filter_map(|r| Ranked::new(r, horizon, threshold))
         .collect();
-    ranked.sort_by(Ranked::riskier_first);
-    ranked
+    let mut keys: Vec<RankKey> = ranked.iter().enumerate().map(|(i, r)| r.key(i)).collect();
+    keys.sort_unstable_by(RankKey::riskier_first);
+    let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
+    keys.iter().filter_map(|k| slots[k.place].take()).collect()
 }
 
-/// The ranking `q` asks for.
-pub async fn fleet(store: &Store, q: &FleetQuery) -> Result<Vec<Ranked>, ServiceError> {
-    let rows = store.fleet(q.term, q.model, q.axis.as_deref()).await?;
-    Ok(rank(rows, q.horizon, q.threshold))
+/// The ranking `q` asks for, from this node's copy of the forecast cache.
+pub async fn fleet(
+    store: &Store,
+    copies: &FleetCopies,
+    q: &FleetQuery,
+) -> Result<Vec<Ranked>, ServiceError> {
+    let rows = copies.rows(store, q.term, q.model).await?;
+    Ok(rank(rows, q.axis.as_deref(), q.horizon, q.threshold))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn row(serial: &str, latest: f64, path: Vec<f64>) -> FleetRow {
-        FleetRow {
+    fn row(serial: &str, latest: f64, path: Vec<f64>) -> Arc<FleetRow> {
+        Arc::new(FleetRow {
             serial: serial.into(),
             axis: "x".into(),
             coefficient: Term::N,
@@ -122,7 +164,7 @@ mod tests {
             path_sd: None,
             chosen_model: None,
             path,
-        }
+        })
     }
 
     #[test]
@@ -133,7 +175,7 @@ mod tests {
             row("flat", 1.0, vec![1.0, 1.0, 1.0]),
             row("soon", 1.0, vec![1.6, 1.6, 1.6]),
         ];
-        let r = rank(rows.clone(), 3, Some(1.5));
+        let r = rank(rows.clone(), None, 3, Some(1.5));
         let order: Vec<&str> = r.iter().map(|x| x.row.serial.as_str()).collect();
         assert_eq!(order, ["soon", "fast", "slow", "flat"]);
         assert_eq!(r[0].first_crossing, Some(1));
@@ -141,19 +183,22 @@ mod tests {
         assert_eq!(r[2].first_crossing, None);
         assert_eq!(r[1].risk, 2.0);
         // Without a threshold the rise is measured against the latest value.
-        let r = rank(rows, 2, None);
+        let r = rank(rows, None, 2, None);
         assert_eq!(r[0].row.serial, "fast");
         assert_eq!(r[0].at_horizon, 2.0);
     }
 
     #[test]
     fn with_standard_deviations_the_likeliest_crossing_ranks_first() {
-        let mut sure = row("sure", 1.0, vec![1.2, 1.4, 1.6]);
-        sure.path_sd = Some(vec![0.01; 3]);
-        let mut vague = row("vague", 1.0, vec![1.2, 1.5, 1.7]);
-        vague.path_sd = Some(vec![1.0; 3]);
+        let with_sd = |r: Arc<FleetRow>, sd: f64| {
+            let mut r = Arc::unwrap_or_clone(r);
+            r.path_sd = Some(vec![sd; 3]);
+            Arc::new(r)
+        };
+        let sure = with_sd(row("sure", 1.0, vec![1.2, 1.4, 1.6]), 0.01);
+        let vague = with_sd(row("vague", 1.0, vec![1.2, 1.5, 1.7]), 1.0);
         let old = row("old", 1.0, vec![2.0, 2.0, 2.0]);
-        let r = rank(vec![vague, old, sure], 3, Some(1.55));
+        let r = rank(vec![vague, old, sure], None, 3, Some(1.55));
         let order: Vec<&str> = r.iter().map(|x| x.row.serial.as_str()).collect();
         // "sure" crosses at step 3 almost certainly; "vague" crosses sooner
         // on its point forecast but is a coin toss; rows cached without
@@ -169,7 +214,35 @@ mod tests {
     }
 
     #[test]
+    fn an_axis_filter_keeps_only_that_axis_and_ties_order_by_serial_then_axis() {
+        let on = |serial: &str, axis: &str| {
+            let mut r = Arc::unwrap_or_clone(row(serial, 1.0, vec![1.0, 1.0]));
+            r.axis = axis.into();
+            Arc::new(r)
+        };
+        let rows = vec![on("b", "y"), on("a", "y"), on("a", "x"), on("b", "x")];
+        let all: Vec<(String, String)> = rank(rows.clone(), None, 2, None)
+            .into_iter()
+            .map(|r| (r.row.serial.clone(), r.row.axis.clone()))
+            .collect();
+        let pairs = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+            v.iter()
+                .map(|(s, a)| (s.to_string(), a.to_string()))
+                .collect()
+        };
+        assert_eq!(
+            all,
+            pairs(&[("a", "x"), ("a", "y"), ("b", "x"), ("b", "y")])
+        );
+        let y: Vec<String> = rank(rows, Some("y"), 2, None)
+            .into_iter()
+            .map(|r| r.row.serial.clone())
+            .collect();
+        assert_eq!(y, ["a", "b"]);
+    }
+
+    #[test]
     fn short_cached_paths_are_left_out() {
-        assert!(rank(vec![row("a", 1.0, vec![1.0])], 2, None).is_empty());
+        assert!(rank(vec![row("a", 1.0, vec![1.0])], None, 2, None).is_empty());
     }
 }

@@ -5,13 +5,15 @@
 //!   threads, deduplication and batch chaining, and storing it with its job;
 //! - [`forecast`]: a forecast of a gyro's history on demand, the forecast
 //!   cache that every job refreshes, and the horizon defaults;
-//! - [`fleet`]: the fleet ranking read from that cache;
+//! - [`fleet`]: the fleet ranking read from that cache, through
+//!   [`fleet_copy`], each node's copy of it kept current by generation;
 //! - [`reanalysis`]: re-running every run of a gyro with new parameters.
 //!
 //! Nothing here knows HTTP: errors are [`ServiceError`]s, which the HTTP
 //! layer maps once to problem answers.
 
 pub mod fleet;
+pub mod fleet_copy;
 pub mod forecast;
 pub mod ingest;
 pub mod reanalysis;

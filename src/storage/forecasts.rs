@@ -74,7 +74,11 @@ impl Store {
             .execute(&mut *tx)
             .await?;
         }
+        // The fleet view's copies and `/v1/gyros` read these rows: they go
+        // stale with the serial's generation.
+        self.bump_generation_in(&mut tx, serial).await?;
         tx.commit().await?;
+        self.bump_generation(serial);
         Ok(())
     }
 
@@ -88,11 +92,38 @@ impl Store {
     ) -> Result<Vec<FleetRow>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
             "SELECT {FLEET_COLUMNS} FROM forecasts \
-             WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3) ORDER BY serial, axis"
+             WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3)"
         )))
         .bind(coefficient.name())
         .bind(model.to_string())
         .bind(axis)
+        .fetch_all(&self.reads)
+        .await?;
+        rows.iter().map(forecast_from_row).collect()
+    }
+
+    /// The cached forecasts of one coefficient and model of just these
+    /// serials (every axis): what the fleet view's copy reloads after they
+    /// changed.
+    pub async fn fleet_of_serials(
+        &self,
+        coefficient: Term,
+        model: Model,
+        serials: &[String],
+    ) -> Result<Vec<FleetRow>, StoreError> {
+        let list =
+            serde_json::to_string(serials).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        let rows = sqlx::query(AssertSqlSafe(format!(
+            // `coefficient || ''` keeps SQLite's planner on the primary key
+            // (serial first): the fleet index on (coefficient, model) would
+            // read every row of the coefficient to find a few serials.
+            "SELECT {FLEET_COLUMNS} FROM forecasts \
+             WHERE serial IN ({}) AND coefficient || '' = $1 AND model = $2",
+            self.backend.json_strings("$3")
+        )))
+        .bind(coefficient.name())
+        .bind(model.to_string())
+        .bind(list)
         .fetch_all(&self.reads)
         .await?;
         rows.iter().map(forecast_from_row).collect()

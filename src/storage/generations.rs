@@ -1,5 +1,6 @@
-//! Data generations: counters that change whenever the runs or frames a
-//! GET could show change, so the HTTP layer can keep answers until then.
+//! Data generations: counters that change whenever the runs, frames or
+//! cached forecasts a GET could show change, so the HTTP layer can keep
+//! answers until then.
 //! One counter covers the whole store; each serial also remembers the
 //! counter's value at its own last change, so an upload for one gyro does
 //! not throw away the cached answers about every other gyro.
@@ -26,6 +27,20 @@ pub(super) async fn shared_of(reads: &AnyPool, serial: &str) -> Result<u64, Stor
         .fetch_optional(reads)
         .await?;
     Ok(current.map_or(0, |g| g.unsigned_abs()))
+}
+
+/// The serials whose shared generation is above `since`.
+pub(super) async fn shared_changed_since(
+    reads: &AnyPool,
+    since: u64,
+) -> Result<Vec<String>, StoreError> {
+    let since = i64::try_from(since).unwrap_or(i64::MAX);
+    Ok(
+        sqlx::query_scalar("SELECT serial FROM generations WHERE gen > $1 AND serial <> ''")
+            .bind(since)
+            .fetch_all(reads)
+            .await?,
+    )
 }
 
 /// Moves the store's counter and gives `serial` its new value, inside the
@@ -67,7 +82,16 @@ impl Generations {
         self.lock().get(serial).copied().unwrap_or(0)
     }
 
-    /// Marks a committed change to `serial`'s runs or frames. Call it after
+    /// The serials changed after the global counter was `since`.
+    pub(super) fn changed_since(&self, since: u64) -> Vec<String> {
+        self.lock()
+            .iter()
+            .filter(|(_, g)| **g > since)
+            .map(|(s, _)| s.clone())
+            .collect()
+    }
+
+    /// Marks a committed change to `serial`'s data. Call it after
     /// the commit: a reader that saw the old generation then keeps an
     /// answer that is merely stale, never one filed under the new one.
     pub(super) fn bump(&self, serial: &str) {
@@ -99,5 +123,10 @@ mod tests {
         assert_eq!(g.of("A"), a1);
         g.bump("A");
         assert_ne!(g.of("A"), a1, "every change moves it again");
+        let since = g.global();
+        assert!(g.changed_since(since).is_empty());
+        g.bump("B");
+        assert_eq!(g.changed_since(since), ["B"]);
+        assert_eq!(g.changed_since(0).len(), 2);
     }
 }

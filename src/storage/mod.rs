@@ -193,6 +193,16 @@ impl Store {
         }
     }
 
+    /// The serials whose data changed after the store's generation was
+    /// `since`: each serial's generation is the store's at its last
+    /// change, so these are the ones with a larger one.
+    pub async fn serials_changed_since(&self, since: u64) -> Result<Vec<String>, StoreError> {
+        match self.backend {
+            Backend::Sqlite => Ok(self.generations.changed_since(since)),
+            Backend::Postgres => generations::shared_changed_since(&self.reads, since).await,
+        }
+    }
+
     /// Marks a committed change to `serial` in this process's counters
     /// (SQLite: one process writes, so they are the truth).
     fn bump_generation(&self, serial: &str) {
