@@ -161,6 +161,10 @@ pub(super) async fn connect(url: &str, max_bytes: Option<u64>) -> Result<Opened,
 async fn connect_postgres(url: &str) -> Result<Opened, StoreError> {
     let pool = AnyPoolOptions::new()
         .max_connections(16)
+        // Kept open, so that a burst of requests after a quiet spell does
+        // not wait for new server processes (PostgreSQL forks one per
+        // connection).
+        .min_connections(4)
         .acquire_timeout(Duration::from_secs(30))
         .after_connect(|conn, _| {
             Box::pin(async move {

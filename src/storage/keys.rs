@@ -105,9 +105,13 @@ impl Store {
     /// Keys ever made, revoked ones included: once this is not zero the
     /// service requires a key on every request.
     pub async fn key_count(&self) -> Result<i64, StoreError> {
-        Ok(sqlx::query_scalar("SELECT COUNT(*) FROM api_keys")
-            .fetch_one(&self.reads)
-            .await?)
+        (self.shared.key_count)
+            .read(&(), || async {
+                Ok(sqlx::query_scalar("SELECT COUNT(*) FROM api_keys")
+                    .fetch_one(&self.reads)
+                    .await?)
+            })
+            .await
     }
 
     /// Keys that still work.
@@ -119,7 +123,16 @@ impl Store {
         )
     }
 
+    /// The key `id` as stored now (concurrent checks of one key share a
+    /// query that starts after each of them, so a revocation counts from
+    /// the next request on).
     pub async fn key(&self, id: i64) -> Result<Option<StoredKey>, StoreError> {
+        (self.shared.keys)
+            .read(&id, || self.key_uncoalesced(id))
+            .await
+    }
+
+    async fn key_uncoalesced(&self, id: i64) -> Result<Option<StoredKey>, StoreError> {
         let row = sqlx::query("SELECT role, sha256, revoked_us FROM api_keys WHERE id = $1")
             .bind(id)
             .fetch_optional(&self.reads)

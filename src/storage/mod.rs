@@ -18,6 +18,7 @@ mod copy;
 mod deliveries;
 mod forecasts;
 mod frames;
+mod fresh_reads;
 mod generations;
 mod jobs;
 mod keys;
@@ -117,6 +118,22 @@ pub struct Store {
     /// process holding the instance lock writes those, so a cache keyed on
     /// them (the HTTP layer's) is never stale.
     generations: Arc<generations::Generations>,
+    /// Concurrent reads of one generation or key share a query (each
+    /// still sees every commit before it arrived).
+    shared: Arc<SharedReads>,
+}
+
+#[derive(Default)]
+struct SharedReads {
+    generations: fresh_reads::FreshReads<String, u64>,
+    keys: fresh_reads::FreshReads<i64, Option<StoredKey>>,
+    key_count: fresh_reads::FreshReads<(), i64>,
+}
+
+impl std::fmt::Debug for SharedReads {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SharedReads")
+    }
 }
 
 /// Microseconds since the Unix epoch, the time unit of every column.
@@ -149,6 +166,7 @@ impl Store {
             url: (opened.backend == Backend::Postgres).then(|| Arc::from(url)),
             read_only: opened.read_only,
             generations: Arc::default(),
+            shared: Arc::default(),
         })
     }
 
@@ -181,7 +199,12 @@ impl Store {
     pub async fn generation(&self) -> Result<u64, StoreError> {
         match self.backend {
             Backend::Sqlite => Ok(self.generations.global()),
-            Backend::Postgres => generations::shared_of(&self.reads, "").await,
+            Backend::Postgres => {
+                let key = String::new();
+                (self.shared.generations)
+                    .read(&key, || generations::shared_of(&self.reads, ""))
+                    .await
+            }
         }
     }
 
@@ -189,7 +212,12 @@ impl Store {
     pub async fn serial_generation(&self, serial: &str) -> Result<u64, StoreError> {
         match self.backend {
             Backend::Sqlite => Ok(self.generations.of(serial)),
-            Backend::Postgres => generations::shared_of(&self.reads, serial).await,
+            Backend::Postgres => {
+                let key = serial.to_string();
+                (self.shared.generations)
+                    .read(&key, || generations::shared_of(&self.reads, serial))
+                    .await
+            }
         }
     }
 
