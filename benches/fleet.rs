@@ -149,7 +149,7 @@ async fn native_fetch(db: &str) -> Duration {
     use sqlx::Row;
     const SQL: &str = "SELECT serial, axis, coefficient, model, latest, at_horizon, a, grade, horizon, \
          path, path_sd, chosen_model FROM forecasts \
-         WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3)";
+         WHERE coefficient = $1 AND model = $2";
     macro_rules! read_all {
         ($rows:expr) => {{
             let mut bytes = 0;
@@ -171,46 +171,35 @@ async fn native_fetch(db: &str) -> Duration {
             assert!(bytes > 0);
         }};
     }
-    let mut times = Vec::new();
-    if db.starts_with("sqlite:") {
-        let pool = sqlx::sqlite::SqlitePoolOptions::new()
-            .max_connections(1)
-            .connect(db)
-            .await
-            .expect("native SQLite pool");
-        for _ in 0..BREAKDOWN_ROUNDS {
-            let t = Instant::now();
-            let rows = sqlx::query(SQL)
-                .bind("N")
-                .bind("auto")
-                .bind(None::<&str>)
-                .fetch_all(&pool)
+    // The same rounds on either driver's pool (their types differ).
+    macro_rules! timed_rounds {
+        ($pool:expr) => {{
+            let pool = $pool
+                .max_connections(1)
+                .connect(db)
                 .await
-                .expect("native fetch");
-            read_all!(rows);
-            times.push(t.elapsed());
-        }
-        pool.close().await;
-    } else {
-        let pool = sqlx::postgres::PgPoolOptions::new()
-            .max_connections(1)
-            .connect(db)
-            .await
-            .expect("native PostgreSQL pool");
-        for _ in 0..BREAKDOWN_ROUNDS {
-            let t = Instant::now();
-            let rows = sqlx::query(SQL)
-                .bind("N")
-                .bind("auto")
-                .bind(None::<&str>)
-                .fetch_all(&pool)
-                .await
-                .expect("native fetch");
-            read_all!(rows);
-            times.push(t.elapsed());
-        }
-        pool.close().await;
+                .expect("native pool");
+            let mut times = Vec::new();
+            for _ in 0..BREAKDOWN_ROUNDS {
+                let t = Instant::now();
+                let rows = sqlx::query(SQL)
+                    .bind("N")
+                    .bind("auto")
+                    .fetch_all(&pool)
+                    .await
+                    .expect("native fetch");
+                read_all!(rows);
+                times.push(t.elapsed());
+            }
+            pool.close().await;
+            times
+        }};
     }
+    let mut times = if db.starts_with("sqlite:") {
+        timed_rounds!(sqlx::sqlite::SqlitePoolOptions::new())
+    } else {
+        timed_rounds!(sqlx::postgres::PgPoolOptions::new())
+    };
     times.sort();
     percentile(&times, 0.5)
 }
@@ -343,10 +332,7 @@ async fn measure(backend: &str, db: String) {
         let (mut fetch, mut rank) = (Vec::new(), Vec::new());
         for _ in 0..BREAKDOWN_ROUNDS {
             let t = Instant::now();
-            let fleet_rows = store
-                .fleet(Term::N, Model::Auto, None)
-                .await
-                .expect("fleet rows");
+            let fleet_rows = store.fleet(Term::N, Model::Auto).await.expect("fleet rows");
             fetch.push(t.elapsed());
             let t = Instant::now();
             let ranked = gyrocast::service::fleet::rank(

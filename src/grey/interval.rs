@@ -442,12 +442,8 @@ pub fn exceed_probability(forecast: &[f64], sd: &[f64], threshold: f64) -> f64 {
             }
         }
     }
-    let spread = if min_z.is_finite() || min_z == f64::NEG_INFINITY {
-        0.5 * statrs::function::erf::erfc(min_z / std::f64::consts::SQRT_2)
-    } else {
-        0.0
-    };
-    certain.max(spread)
+    // With no step of positive spread min_z stays +inf, and erfc(+inf) = 0.
+    certain.max(0.5 * statrs::function::erf::erfc(min_z / std::f64::consts::SQRT_2))
 }
 
 /// P(X > threshold) for X ~ N(mean, sd^2).

@@ -126,14 +126,14 @@ pub fn rank(
     // Rows usually come in this order already, which the sort sees in one
     // pass.
     rows.sort_by(|a, b| (&a.serial, &a.axis).cmp(&(&b.serial, &b.axis)));
-    let ranked: Vec<Ranked> = rows
+    let mut keyed: Vec<(RankKey, Ranked)> = rows
         .into_iter()
         .filter_map(|r| Ranked::new(r, horizon, threshold))
+        .enumerate()
+        .map(|(place, r)| (r.key(place), r))
         .collect();
-    let mut keys: Vec<RankKey> = ranked.iter().enumerate().map(|(i, r)| r.key(i)).collect();
-    keys.sort_unstable_by(RankKey::riskier_first);
-    let mut slots: Vec<Option<Ranked>> = ranked.into_iter().map(Some).collect();
-    keys.iter().filter_map(|k| slots[k.place].take()).collect()
+    keyed.sort_unstable_by(|a, b| RankKey::riskier_first(&a.0, &b.0));
+    keyed.into_iter().map(|(_, r)| r).collect()
 }
 
 /// The ranking `q` asks for, from this node's copy of the forecast cache.

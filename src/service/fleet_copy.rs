@@ -129,7 +129,7 @@ impl CopyState {
         term: Term,
         model: Model,
     ) -> Result<(), StoreError> {
-        let rows = store.fleet(term, model, None).await?;
+        let rows = store.fleet(term, model).await?;
         self.by_serial.clear();
         self.insert(rows);
         Ok(())

@@ -82,21 +82,18 @@ impl Store {
         Ok(())
     }
 
-    /// Cached forecasts of one coefficient and model across the fleet,
-    /// optionally of one axis.
+    /// Cached forecasts of one coefficient and model across the fleet.
     pub async fn fleet(
         &self,
         coefficient: Term,
         model: Model,
-        axis: Option<&str>,
     ) -> Result<Vec<FleetRow>, StoreError> {
         let rows = sqlx::query(AssertSqlSafe(format!(
             "SELECT {FLEET_COLUMNS} FROM forecasts \
-             WHERE coefficient = $1 AND model = $2 AND ($3 IS NULL OR axis = $3)"
+             WHERE coefficient = $1 AND model = $2"
         )))
         .bind(coefficient.name())
         .bind(model.to_string())
-        .bind(axis)
         .fetch_all(&self.reads)
         .await?;
         rows.iter().map(forecast_from_row).collect()
