@@ -28,6 +28,19 @@ pub struct Gm11 {
     pub n: usize,
 }
 
+/// What eq. 6 needs of the m = n - 1 pairs (z(k), x0(k)), k = 2..n: the
+/// means, the centred sums Szz = sum (z - mean z)^2 and Szy = sum (z -
+/// mean z)(x0 - mean x0), and the uncentred sum of z^2 (for the rank test).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct BackgroundSums {
+    pub m: f64,
+    pub mean_z: f64,
+    pub mean_y: f64,
+    pub szz: f64,
+    pub szy: f64,
+    pub zz: f64,
+}
+
 /// (e^t - 1)/t, continuous at t = 0.
 fn expm1_over(t: f64) -> f64 {
     if t == 0.0 { 1.0 } else { t.exp_m1() / t }
@@ -83,6 +96,38 @@ impl Gm11 {
             let dz = z - mean_z;
             (szz + dz * dz, szy + dz * (y - mean_y), zz + z * z)
         });
+        Self::from_sums(
+            parameter,
+            &BackgroundSums {
+                m,
+                mean_z,
+                mean_y,
+                szz,
+                szy,
+                zz,
+            },
+            x0[0],
+            n,
+        )
+    }
+
+    /// Eq. 6 solved from the sums of the background values z(k) and the
+    /// values x0(k), k = 2..n, of a series of `n` points starting at
+    /// `x0_first` (input already checked).
+    pub(super) fn from_sums(
+        parameter: &'static str,
+        s: &BackgroundSums,
+        x0_first: f64,
+        n: usize,
+    ) -> Result<Self, GreyError> {
+        let BackgroundSums {
+            m,
+            mean_z,
+            mean_y,
+            szz,
+            szy,
+            zz,
+        } = *s;
         // The rank test of a QR of B = [-z, 1]: |R11| = |z|, and |R22|, the
         // part of the ones column orthogonal to z, is sqrt(m Szz) / |z|.
         let r00 = zz.sqrt();
@@ -105,12 +150,7 @@ impl Gm11 {
         if a.abs() >= MAX_ABS_A {
             return Err(GreyError::DevelopmentCoefficient { parameter, a });
         }
-        Ok(Self {
-            a,
-            b,
-            x0_first: x0[0],
-            n,
-        })
+        Ok(Self { a, b, x0_first, n })
     }
 
     /// Eqs. 7-8: x̂(1)(k) for 1-based k, written as

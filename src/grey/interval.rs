@@ -263,8 +263,10 @@ fn affordable_replicates(
     improved: &ImprovedParams,
     asked: usize,
 ) -> usize {
-    // A replicate resamples all n points; the improved model then refits
-    // only its last window, once per forecast step.
+    // A replicate resamples all n points; the improved model's rolling
+    // forecast is counted as a refit of its last window per forecast step.
+    // Its sliding sums cost far less now, but counting it so keeps the
+    // replicates, and so every interval, what they were.
     let per_step = match model {
         Concrete::Improved => improved.resolve_window(n).unwrap_or(n).max(1),
         _ => 1,

@@ -113,7 +113,7 @@ fn same_sign_tail(x0: &[f64], gm: &Gm11) -> Vec<f64> {
 
 /// The leading values of `values` that are all strictly of one sign,
 /// read lazily: nothing past the first change of sign (or zero) is asked for.
-fn same_sign_run(values: impl Iterator<Item = f64>) -> Vec<f64> {
+pub(super) fn same_sign_run(values: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut run = Vec::new();
     let mut sign = None;
     for q in values {
@@ -134,7 +134,17 @@ pub fn fit_residual(
     gm: &Gm11,
     min_tail: usize,
 ) -> Result<ResidualCorrection, ResidualSkip> {
-    let q = same_sign_tail(x0, gm);
+    residual_of_tail(&same_sign_tail(x0, gm), x0.len(), min_tail)
+}
+
+/// The residual model of eqs. 16-17 on `q`, the same-sign tail of the
+/// residuals of a series of `n` points, if it has at least `min_tail`
+/// points.
+pub(super) fn residual_of_tail(
+    q: &[f64],
+    n: usize,
+    min_tail: usize,
+) -> Result<ResidualCorrection, ResidualSkip> {
     let tail_len = q.len();
     if tail_len < min_tail.max(MIN_TAIL) {
         return Err(ResidualSkip::NoSameSignTail {
@@ -142,7 +152,7 @@ pub fn fit_residual(
             required: min_tail.max(MIN_TAIL),
         });
     }
-    let start = x0.len() - tail_len;
+    let start = n - tail_len;
     let sign = if q[tail_len - 1] > 0.0 { 1.0 } else { -1.0 };
     let magnitude: Vec<f64> = q.iter().map(|v| v.abs()).collect();
     match Gm11::fit_named("residual tail", &magnitude) {

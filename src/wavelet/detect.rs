@@ -118,7 +118,7 @@ pub fn detect_anomalies(x: &[f64], p: &DetectParams) -> Result<Anomalies, Wavele
     // Centring makes the finest detail blind to a linear trend, so one noise
     // model serves every detrending pass.
     let noise = NoiseModel::new(x, &w);
-    if noise.scale(&vec![false; noise.centred.len()]) <= 0.0 {
+    if noise.unmasked <= 0.0 {
         return Ok(Anomalies {
             outliers: vec![],
             breakpoints: vec![],
@@ -245,6 +245,8 @@ struct NoiseModel {
     filter_len: usize,
     /// Scales at rounding level are no noise (an exact line raises nothing).
     floor: f64,
+    /// The scale with nothing masked, asked for at every pass.
+    unmasked: f64,
 }
 
 impl NoiseModel {
@@ -259,11 +261,14 @@ impl NoiseModel {
             })
             .collect();
         let centre = median(&detail).unwrap_or(0.0);
-        NoiseModel {
+        let mut noise = NoiseModel {
             centred: detail.iter().map(|d| d - centre).collect(),
             filter_len: w.filter_len(),
             floor: 64.0 * f64::EPSILON * x.iter().fold(0.0_f64, |m, v| m.max(v.abs())),
-        }
+            unmasked: 0.0,
+        };
+        noise.unmasked = noise.scale(&vec![false; noise.centred.len()]);
+        noise
     }
 
     /// Marks the coefficients whose support holds point `i`.
@@ -362,7 +367,7 @@ fn scan(y: &[f64], noise: &NoiseModel, p: &DetectParams) -> Anomalies {
     // and a series that seems to need more than an eighth of its points
     // (or MAX_FINDINGS) flagged stops there: it does not fit the
     // few-bad-points model.
-    let sigma_floor = 0.7 * noise.scale(&masked);
+    let sigma_floor = 0.7 * noise.unmasked;
     let max_findings = (n / 8).clamp(2, MAX_FINDINGS);
     let sigma = |m: &[bool]| noise.scale(m).max(sigma_floor);
     for _ in 0..max_findings {
@@ -409,7 +414,11 @@ fn scan(y: &[f64], noise: &NoiseModel, p: &DetectParams) -> Anomalies {
     Anomalies {
         outliers,
         breakpoints,
-        sigma: sigma(&masked),
+        sigma: if masked.contains(&true) {
+            sigma(&masked)
+        } else {
+            noise.unmasked.max(sigma_floor)
+        },
     }
 }
 
