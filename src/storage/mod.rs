@@ -199,12 +199,7 @@ impl Store {
     pub async fn generation(&self) -> Result<u64, StoreError> {
         match self.backend {
             Backend::Sqlite => Ok(self.generations.global()),
-            Backend::Postgres => {
-                let key = String::new();
-                (self.shared.generations)
-                    .read(&key, || generations::shared_of(&self.reads, ""))
-                    .await
-            }
+            Backend::Postgres => self.shared_generation("").await,
         }
     }
 
@@ -212,13 +207,18 @@ impl Store {
     pub async fn serial_generation(&self, serial: &str) -> Result<u64, StoreError> {
         match self.backend {
             Backend::Sqlite => Ok(self.generations.of(serial)),
-            Backend::Postgres => {
-                let key = serial.to_string();
-                (self.shared.generations)
-                    .read(&key, || generations::shared_of(&self.reads, serial))
-                    .await
-            }
+            Backend::Postgres => self.shared_generation(serial).await,
         }
+    }
+
+    /// A generation in the PostgreSQL table (`""`: the store's own), read
+    /// fresh with concurrent readers of the same one.
+    async fn shared_generation(&self, serial: &str) -> Result<u64, StoreError> {
+        (self.shared.generations)
+            .read(&serial.to_string(), || {
+                generations::shared_of(&self.reads, serial)
+            })
+            .await
     }
 
     /// The serials whose data changed after the store's generation was
