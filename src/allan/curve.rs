@@ -2,6 +2,7 @@
 //! and 68.3 % chi-square bounds at each averaging factor, as Stable32's
 //! "Sigma" table (NIST SP 1065 sections 5.2 and 5.6).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::AllanError;
@@ -44,6 +45,11 @@ pub fn adev_curve(series: Series, tau0_s: f64, ms: &[usize]) -> Result<AllanCurv
     allan_curve(series, tau0_s, ms, false)
 }
 
+/// Phase points from which a curve's taus are computed in parallel: a
+/// whole run, well above any frame of the paper's workload (20 s at
+/// 500 Hz: 10 001 points).
+const PARALLEL_FROM_PHASE: usize = 1 << 17;
+
 fn allan_curve(
     series: Series,
     tau0_s: f64,
@@ -55,28 +61,34 @@ fn allan_curve(
     if let Some(&m) = ms.iter().find(|&&m| m == 0 || n < 2 * m + 1) {
         return Err(AllanError::InvalidAveragingFactor { m, n_phase: n });
     }
-    // Sequential on purpose: callers parallelise over frames.
-    let points: Vec<Point> = ms
-        .iter()
-        .map(|&m| {
-            let (dev, n_terms) = if overlapping {
-                oadev_unchecked(&phase, tau0_s, m)
-            } else {
-                adev_unchecked(&phase, tau0_s, m)
-            };
-            let alpha = identify_from_phase(&phase, m, overlapping, dev * tau0_s).alpha;
-            let edf = greenhall_edf(alpha, 2, m, n, overlapping, false);
-            let (lo, hi) = chi2_bounds(dev, edf, CONFIDENCE_68);
-            Point {
-                dev,
-                lo,
-                hi,
-                n_terms,
-                alpha,
-                edf,
-            }
-        })
-        .collect();
+    let point = |&m: &usize| {
+        let (dev, n_terms) = if overlapping {
+            oadev_unchecked(&phase, tau0_s, m)
+        } else {
+            adev_unchecked(&phase, tau0_s, m)
+        };
+        let alpha = identify_from_phase(&phase, m, overlapping, dev * tau0_s).alpha;
+        let edf = greenhall_edf(alpha, 2, m, n, overlapping, false);
+        let (lo, hi) = chi2_bounds(dev, edf, CONFIDENCE_68);
+        Point {
+            dev,
+            lo,
+            hi,
+            n_terms,
+            alpha,
+            edf,
+        }
+    };
+    // Callers run frames in parallel, so a frame's taus stay on one
+    // thread. A whole run's taus are spread over the cores: otherwise the
+    // whole-run curves of 3 axes on 2 cores take two rounds, one core idle
+    // in the second. Each tau is computed alone either way, so the result
+    // is the same bit for bit.
+    let points: Vec<Point> = if n >= PARALLEL_FROM_PHASE {
+        ms.par_iter().map(point).collect()
+    } else {
+        ms.iter().map(point).collect()
+    };
     Ok(AllanCurve {
         tau_s: ms.iter().map(|&m| m as f64 * tau0_s).collect(),
         m: ms.to_vec(),
@@ -97,4 +109,40 @@ struct Point {
     n_terms: usize,
     alpha: i32,
     edf: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::allan::deviation::oadev;
+
+    #[test]
+    fn a_long_curve_is_the_same_on_one_thread_or_many_and_matches_each_tau_alone() {
+        // White rate noise, long enough for the taus to run in parallel.
+        let mut state = 9u64;
+        let rate: Vec<f64> = (0..PARALLEL_FROM_PHASE + 5000)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let ms = [1, 2, 5, 10, 50, 100, 1000, 10_000, 50_000];
+        let curve = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| oadev_curve(Series::Rate(&rate), 0.01, &ms).unwrap())
+        };
+        let one = curve(1);
+        assert_eq!(one, curve(4));
+        let phase = Series::Rate(&rate).to_phase(0.01).unwrap();
+        for (k, &m) in ms.iter().enumerate() {
+            let (dev, n) = oadev(&phase, 0.01, m).unwrap();
+            assert_eq!((one.adev[k], one.n_terms[k]), (dev, n), "m = {m}");
+            assert!(one.adev_lo[k] < dev && dev < one.adev_hi[k]);
+        }
+    }
 }

@@ -45,6 +45,7 @@
 //! cell holds a small fraction of a period or thousands of them.
 
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 
 /// Pairs (k, l), k <= l, of the noise terms with a spectrum (Q, N, B, K
 /// as 0-3).
@@ -90,21 +91,48 @@ impl CorrelationBasis {
     /// `n_phase` phase points sampled every `tau0` seconds.
     pub fn new(m: &[usize], n_phase: usize, tau0: f64) -> Self {
         let n = m.len();
-        let mut parts = vec![DMatrix::zeros(n, n); PAIRS.len()];
         let m_max = m.iter().copied().max().unwrap_or(1).max(1) as f64;
         let lowest = LOWEST / m_max;
         let decades = (0.5 / lowest).log10();
         let cells = (decades * CELLS_PER_DECADE).ceil().max(1.0) as usize;
         let step = (0.5 / lowest).ln() / cells as f64;
         let mf: Vec<f64> = m.iter().map(|&v| v as f64).collect();
-        let mut cell = Cell::new(n);
         // The slab [0, lowest] at its midpoint: only K x K is not
         // negligible there, and it is flat.
-        cell.eval(&mf, 0.0, lowest, &mut parts);
-        for c in 0..cells {
-            let a = lowest * (step * c as f64).exp();
-            let b = lowest * (step * (c + 1) as f64).exp();
-            cell.eval(&mf, a, b, &mut parts);
+        let edges: Vec<(f64, f64)> = std::iter::once((0.0, lowest))
+            .chain((0..cells).map(|c| {
+                (
+                    lowest * (step * c as f64).exp(),
+                    lowest * (step * (c + 1) as f64).exp(),
+                )
+            }))
+            .collect();
+        // A whole run's basis (some 1500 cells x 60 points) was the one
+        // long single-threaded step of an analysis. The cells' factors are
+        // computed in parallel, then each row of the upper triangle adds
+        // up its cells in order on whichever thread takes it: every entry
+        // is the same sum, in the same order, as one thread would make.
+        let cell_factors: Vec<Cell> = edges
+            .par_iter()
+            .map(|&(a, b)| Cell::at(&mf, a, b))
+            .collect();
+        let rows: Vec<Vec<[f64; PAIRS.len()]>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut row = vec![[0.0; PAIRS.len()]; n - i];
+                for cell in &cell_factors {
+                    cell.add_to_row(&mf, i, &mut row);
+                }
+                row
+            })
+            .collect();
+        let mut parts = vec![DMatrix::zeros(n, n); PAIRS.len()];
+        for (i, row) in rows.iter().enumerate() {
+            for (offset, sums) in row.iter().enumerate() {
+                for (part, &v) in parts.iter_mut().zip(sums) {
+                    part[(i, i + offset)] = v;
+                }
+            }
         }
         for p in &mut parts {
             p.fill_lower_triangle_with_upper_triangle();
@@ -199,71 +227,79 @@ impl CorrelationBasis {
     }
 }
 
-/// Per-cell work space: the oscillating factor of each point at the cell
-/// centre and its sines and cosines at the cell edges.
+/// The factors of one cell [a, b] of the integral: the smooth ones at its
+/// centre, and each point's oscillating factor with the sines and cosines
+/// at the cell edges that its cell mean needs.
 struct Cell {
+    /// Width b - a.
+    w: f64,
+    /// The spectra's products for each entry of [`PAIRS`].
+    products: [f64; PAIRS.len()],
+    /// 2 / (m^2 sin^2(pi f)) at the centre, per point.
+    envelope: Vec<f64>,
     point: Vec<f64>,
     mean: Vec<f64>,
-    /// sin and cos of 2 pi m f and 4 pi m f at the edges a and b.
+    /// sin and cos of 2 pi m f and 4 pi m f at the edges a and b (zero
+    /// for points slow in this cell, whose `point` stands for the mean).
     trig: Vec<[[f64; 4]; 2]>,
 }
 
 impl Cell {
-    fn new(n: usize) -> Self {
-        Cell {
-            point: vec![0.0; n],
-            mean: vec![0.0; n],
-            trig: vec![[[0.0; 4]; 2]; n],
-        }
-    }
-
-    /// Adds the cell [a, b] to every part.
-    fn eval(&mut self, m: &[f64], a: f64, b: f64, parts: &mut [DMatrix<f64>]) {
+    fn at(m: &[f64], a: f64, b: f64) -> Self {
         use std::f64::consts::PI;
+        let n = m.len();
         let w = b - a;
         let c = 0.5 * (a + b);
         // Discrete-time forms, 2 sin(pi f) in place of 2 pi f: sampled
         // flicker (Kasdin, Proc. IEEE 83, 1995) and a sampled random walk.
         let d = 2.0 * (PI * c).sin();
         let spectra = [d * d, 1.0, 1.0 / d, 1.0 / (d * d)];
-        let products: Vec<f64> = PAIRS
-            .iter()
-            .map(|&(k, l)| spectra[k] * spectra[l])
-            .collect();
+        let products = PAIRS.map(|(k, l)| spectra[k] * spectra[l]);
         let s2 = (PI * c).sin().powi(2);
-        let envelope: Vec<f64> = m.iter().map(|&mi| 2.0 / (mi * mi * s2)).collect();
+        let mut cell = Cell {
+            w,
+            products,
+            envelope: m.iter().map(|&mi| 2.0 / (mi * mi * s2)).collect(),
+            point: vec![0.0; n],
+            mean: vec![0.0; n],
+            trig: vec![[[0.0; 4]; 2]; n],
+        };
         for (i, &mi) in m.iter().enumerate() {
-            self.point[i] = (PI * mi * c).sin().powi(4);
+            cell.point[i] = (PI * mi * c).sin().powi(4);
             if mi * w < SLOW {
-                self.mean[i] = self.point[i];
+                cell.mean[i] = cell.point[i];
                 continue;
             }
             for (e, f) in [a, b].into_iter().enumerate() {
                 let (s1, c1) = (2.0 * PI * mi * f).sin_cos();
-                self.trig[i][e] = [s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1];
+                cell.trig[i][e] = [s1, c1, 2.0 * s1 * c1, c1 * c1 - s1 * s1];
             }
-            self.mean[i] = SIN4[0]
-                + SIN4[1] * cos_mean(self.trig[i], 0, mi, w)
-                + SIN4[2] * cos_mean(self.trig[i], 2, 2.0 * mi, w);
+            cell.mean[i] = SIN4[0]
+                + SIN4[1] * cos_mean(cell.trig[i], 0, mi, w)
+                + SIN4[2] * cos_mean(cell.trig[i], 2, 2.0 * mi, w);
         }
-        let n = m.len();
-        for i in 0..n {
-            for j in i..n {
-                let slow_i = m[i] * w < SLOW;
-                let slow_j = m[j] * w < SLOW;
-                let osc = match (slow_i, slow_j) {
-                    (true, true) => self.point[i] * self.point[j],
-                    (true, false) => self.point[i] * self.mean[j],
-                    (false, true) => self.mean[i] * self.point[j],
-                    (false, false) => self.pair_mean(i, j, m, w),
-                };
-                let g = w * osc * envelope[i] * envelope[j];
-                if g == 0.0 {
-                    continue;
-                }
-                for (part, p) in parts.iter_mut().zip(&products) {
-                    part[(i, j)] += g * p;
-                }
+        cell
+    }
+
+    /// Adds this cell to row `i` of every part: `row[j - i]` holds the
+    /// parts' entries (i, j), j >= i.
+    fn add_to_row(&self, m: &[f64], i: usize, row: &mut [[f64; PAIRS.len()]]) {
+        let w = self.w;
+        let slow_i = m[i] * w < SLOW;
+        for (j, sums) in (i..m.len()).zip(row.iter_mut()) {
+            let slow_j = m[j] * w < SLOW;
+            let osc = match (slow_i, slow_j) {
+                (true, true) => self.point[i] * self.point[j],
+                (true, false) => self.point[i] * self.mean[j],
+                (false, true) => self.mean[i] * self.point[j],
+                (false, false) => self.pair_mean(i, j, m, w),
+            };
+            let g = w * osc * self.envelope[i] * self.envelope[j];
+            if g == 0.0 {
+                continue;
+            }
+            for (sum, p) in sums.iter_mut().zip(&self.products) {
+                *sum += g * p;
             }
         }
     }
@@ -442,5 +478,32 @@ mod tests {
         let rho = basis.correlation(&[0.0, 1.0, 0.0, 0.0, 0.0]);
         assert_eq!(rho.shape(), (1, 1));
         assert_eq!(rho[(0, 0)], 1.0);
+    }
+
+    #[test]
+    fn the_basis_is_the_same_bit_for_bit_on_one_thread_or_many() {
+        // A whole run's grid: 25 taus over 5 decades of a 10^6-point record.
+        let m: Vec<usize> = (0..25)
+            .map(|k| 10f64.powf(k as f64 / 5.0).round() as usize)
+            .collect();
+        let build = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| CorrelationBasis::new(&m, 1_000_000, 0.002))
+        };
+        let (one, many) = (build(1), build(4));
+        for (a, b) in one.parts.iter().zip(&many.parts) {
+            let (a, b): (Vec<u64>, Vec<u64>) = (
+                a.iter().map(|v| v.to_bits()).collect(),
+                b.iter().map(|v| v.to_bits()).collect(),
+            );
+            assert_eq!(a, b);
+        }
+        // And the parts are symmetric, with some weight off the diagonal.
+        let nn = &one.parts[PAIRS.iter().position(|&p| p == (1, 1)).unwrap()];
+        assert_eq!(nn.transpose(), *nn);
+        assert!(nn[(3, 4)] > 0.0);
     }
 }
