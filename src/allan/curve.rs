@@ -113,20 +113,20 @@ struct Point {
 
 #[cfg(test)]
 mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
     use super::*;
     use crate::allan::deviation::oadev;
 
     #[test]
     fn a_long_curve_is_the_same_on_one_thread_or_many_and_matches_each_tau_alone() {
         // White rate noise, long enough for the taus to run in parallel.
-        let mut state = 9u64;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let noise = Normal::new(0.0, 1.0).unwrap();
         let rate: Vec<f64> = (0..PARALLEL_FROM_PHASE + 5000)
-            .map(|_| {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1_442_695_040_888_963_407);
-                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
+            .map(|_| noise.sample(&mut rng))
             .collect();
         let ms = [1, 2, 5, 10, 50, 100, 1000, 10_000, 50_000];
         let curve = |threads: usize| {
