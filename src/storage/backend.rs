@@ -159,12 +159,31 @@ pub(super) async fn connect(url: &str, max_bytes: Option<u64>) -> Result<Opened,
 }
 
 async fn connect_postgres(url: &str) -> Result<Opened, StoreError> {
-    let pool = AnyPoolOptions::new()
-        .max_connections(16)
-        // Kept open, so that a burst of requests after a quiet spell does
-        // not wait for new server processes (PostgreSQL forks one per
-        // connection).
-        .min_connections(4)
+    // Two pools, as on SQLite. Writers that take the store's write lock
+    // (`begin_write`) wait for it holding a connection: a burst of uploads
+    // would otherwise hold every connection of a shared pool while plain
+    // reads (every GET) queue behind them. Writes are serialised by that
+    // lock, so a few connections serve them; 8 + 8 per process is what one
+    // pool of 16 was.
+    let pool = postgres_pool(8, 2).connect(url).await?;
+    sqlx::migrate!("./migrations/postgres").run(&pool).await?;
+    // Every read connection is kept open, so that a burst of requests
+    // after a quiet spell does not wait for new server processes
+    // (PostgreSQL forks one per connection).
+    let reads = postgres_pool(8, 8).connect(url).await?;
+    Ok(Opened {
+        reads,
+        pool,
+        backend: Backend::Postgres,
+        read_only: false,
+    })
+}
+
+/// A PostgreSQL pool of at most `max` connections, `min` of them kept open.
+fn postgres_pool(max: u32, min: u32) -> AnyPoolOptions {
+    AnyPoolOptions::new()
+        .max_connections(max)
+        .min_connections(min)
         .acquire_timeout(Duration::from_secs(30))
         .after_connect(|conn, _| {
             Box::pin(async move {
@@ -175,16 +194,6 @@ async fn connect_postgres(url: &str) -> Result<Opened, StoreError> {
                 Ok(())
             })
         })
-        .connect(url)
-        .await?;
-    sqlx::migrate!("./migrations/postgres").run(&pool).await?;
-    // PostgreSQL readers never wait for writers, so one pool serves both.
-    Ok(Opened {
-        reads: pool.clone(),
-        pool,
-        backend: Backend::Postgres,
-        read_only: false,
-    })
 }
 
 /// A SQLite URL as the `Any` driver takes it. That driver builds each
