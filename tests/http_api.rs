@@ -59,6 +59,8 @@ on_both_backends!(
     classic_forecast_with_a_holdout_equals_a_plain_gm11,
     overlapping_frames_are_graded_a_frame_apart,
     improved_forecast_grade_follows_its_c_ratio,
+    a_default_forecast_is_read_precomputed_and_equals_one_computed,
+    a_precomputed_forecast_is_never_served_for_another_history,
     fleet_and_gyro_list_show_the_uploaded_gyro,
     gyro_view_shows_the_latest_frame_and_an_unknown_serial_is_404,
     a_multipart_upload_of_two_recordings_is_one_batch,
@@ -570,6 +572,95 @@ async fn stored_analysis_is_the_cli_json(app: TestApp) {
 }
 
 // ---- Forecasts --------------------------------------------------------------
+
+/// GET of a forecast, the answer as JSON.
+async fn forecast_answer(app: &TestApp, query: &str) -> Value {
+    get_ok(
+        app,
+        "/v1/gyros/{serial}/forecast",
+        &format!("/v1/gyros/GYRO-A/forecast?{query}"),
+    )
+    .await
+}
+
+/// A connection to the test server's database, for reading and altering
+/// rows behind the server's back.
+async fn raw_db(app: &TestApp) -> sqlx::AnyPool {
+    sqlx::any::install_default_drivers();
+    sqlx::AnyPool::connect(&app.db)
+        .await
+        .expect("database opens")
+}
+
+async fn a_default_forecast_is_read_precomputed_and_equals_one_computed(app: TestApp) {
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
+    let db = raw_db(&app).await;
+    let stored: i64 = sqlx::query_scalar(
+        "SELECT COUNT(*) FROM forecast_reports WHERE serial = 'GYRO-A' AND axis = 'x' AND coefficient = 'N'",
+    )
+    .fetch_one(&db)
+    .await
+    .unwrap();
+    assert_eq!(stored, 3, "auto, classic and improved are precomputed");
+    for model in ["auto", "classic", "improved"] {
+        // `last` beyond the history's length keeps every point but is not
+        // a default request, so the server computes this one.
+        let precomputed = forecast_answer(&app, &format!("axis=x&coef=N&model={model}")).await;
+        let computed =
+            forecast_answer(&app, &format!("axis=x&coef=N&model={model}&last=100000")).await;
+        assert_eq!(precomputed["n"], 12, "{precomputed}");
+        assert_eq!(precomputed, computed, "{model}");
+    }
+}
+
+async fn a_precomputed_forecast_is_never_served_for_another_history(app: TestApp) {
+    let files = tempfile::tempdir().unwrap();
+    analysed_run_a(&app, files.path()).await;
+    let db = raw_db(&app).await;
+    let report = |axis: &'static str| {
+        let db = db.clone();
+        async move {
+            let text: String = sqlx::query_scalar(
+                "SELECT report FROM forecast_reports WHERE serial = 'GYRO-A' AND axis = $1 \
+                 AND coefficient = 'N' AND model = 'improved'",
+            )
+            .bind(axis)
+            .fetch_one(&db)
+            .await
+            .unwrap();
+            serde_json::from_str::<Value>(&text).unwrap()
+        }
+    };
+    // x's report is replaced by a marked one with the same inputs: the
+    // server serves what is stored for its history.
+    let mut marked = report("x").await;
+    marked["marker"] = Value::from("stored");
+    sqlx::query(
+        "UPDATE forecast_reports SET report = $1 WHERE serial = 'GYRO-A' AND axis = 'x' \
+         AND coefficient = 'N' AND model = 'improved'",
+    )
+    .bind(marked.to_string())
+    .execute(&db)
+    .await
+    .unwrap();
+    // y's frames change without a refresh (as between a write and the
+    // refresh after it): its stored report is of another history.
+    let stale = report("y").await;
+    sqlx::query("UPDATE frames SET n = n * 2 WHERE axis = 'y'")
+        .execute(&db)
+        .await
+        .unwrap();
+
+    let n = forecast_answer(&app, "axis=x&coef=N&model=improved").await;
+    assert_eq!(n["marker"], "stored");
+    let y = forecast_answer(&app, "axis=y&coef=N&model=improved").await;
+    let computed = forecast_answer(&app, "axis=y&coef=N&model=improved&last=100000").await;
+    assert!(y.get("marker").is_none());
+    assert_eq!(y, computed);
+    assert_eq!(y["n"], stale["n"]);
+    assert_ne!(f64s(&y["fitted"]), f64s(&stale["fitted"]));
+}
 
 async fn classic_forecast_with_a_holdout_equals_a_plain_gm11(app: TestApp) {
     let files = tempfile::tempdir().unwrap();

@@ -22,13 +22,14 @@ use reqwest::StatusCode;
 use serde_json::Value;
 
 /// Every copied table, in copy order (as the report lists them).
-const TABLES: [&str; 10] = [
+const TABLES: [&str; 11] = [
     "gyros",
     "batches",
     "runs",
     "jobs",
     "frames",
     "forecasts",
+    "forecast_reports",
     "api_keys",
     "settings",
     "deliveries",

@@ -54,6 +54,12 @@ pub use signal::{SignalAccuracy, grade_label};
 
 use crate::wavelet::WaveletError;
 
+/// Version of the forecasting method: part of the digest of every
+/// precomputed forecast report's inputs, so that reports computed before
+/// a change are computed again rather than served. Bump it with any change
+/// that alters a forecast of the same history.
+pub const METHOD_VERSION: u32 = 1;
+
 /// Everything that can go wrong in the grey module. Each variant names the
 /// offending parameter.
 #[derive(Debug, Clone, thiserror::Error)]

@@ -113,11 +113,15 @@ pub async fn coefficients(
         Representation::Csv => csv::CONTENT_TYPE,
     };
     let resp = cached(&cache, key, generation, content_type, || async move {
-        let axis = forecast::resolve_axis(&state.store, &serial, query.axis.as_deref()).await?;
-        let points = state
-            .store
-            .history(&serial, &axis, query.term, query.from_us, query.to_us)
-            .await?;
+        let (axis, points) = forecast::axis_history(
+            &state.store,
+            &serial,
+            query.axis.as_deref(),
+            query.term,
+            query.from_us,
+            query.to_us,
+        )
+        .await?;
         match rep {
             Representation::Json => json_bytes(&json!({
                 "serial": serial,
@@ -198,14 +202,15 @@ pub async fn forecast(
     let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
     cached(&cache, key, generation, JSON, || async move {
-        let f = forecast::forecast(&state.store, &serial, &query).await?;
-        let mut v = serde_json::to_value(&f.report).map_err(|_| ApiError::Internal)?;
+        let f = forecast::forecast_document(&state.store, &serial, &query).await?;
+        let times = f.forecast_times_us();
+        let step_s = f.step_us().map(|s| s as f64 / 1e6);
+        let mut v = f.report;
         v["serial"] = json!(serial);
         v["axis"] = json!(f.axis);
         v["coefficient"] = json!(f.term.name());
         v["unit"] = json!(f.term.unit());
         v["series"] = json!(points_json(&f.points));
-        let times = f.forecast_times_us();
         // The first crossing's index counts points of the history, whose
         // forecast steps start at its length.
         if let Some(crossing) = v
@@ -220,7 +225,7 @@ pub async fn forecast(
             }
         }
         v["forecast_t"] = json!(times.into_iter().map(rfc3339).collect::<Vec<_>>());
-        v["step_s"] = json!(f.step_us().map(|s| s as f64 / 1e6));
+        v["step_s"] = json!(step_s);
         json_bytes(&v)
     })
     .await

@@ -289,7 +289,7 @@ impl From<ServiceError> for ApiError {
             ServiceError::Recording(r) => r.into(),
             ServiceError::EmptyBody => ApiError::BadData(e.to_string()),
             ServiceError::QueueFull(q) => q.into(),
-            ServiceError::TaskFailed => ApiError::Internal,
+            ServiceError::TaskFailed | ServiceError::Encoding { .. } => ApiError::Internal,
         }
     }
 }

@@ -83,7 +83,7 @@ pub async fn delete(
         .ok_or_else(|| ApiError::NotFound(format!("no run {id}")))?;
     // The run is gone either way; a failed refresh leaves stale forecasts
     // that the next job of this serial replaces, so it is no error here.
-    if let Err(e) = refresh_forecasts(&state.store, &serial).await {
+    if let Err(e) = refresh_forecasts(&state.store, &serial, None).await {
         tracing::warn!(serial = %serial, error = %e, "forecasts not refreshed after delete");
     }
     Ok((

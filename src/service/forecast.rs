@@ -1,15 +1,17 @@
 //! Forecasts of a gyro's coefficient history: on demand (with holdout,
 //! a trimmed history and the times of the forecast steps), and the cache
-//! of the auto, classic and improved forecasts per axis and coefficient
-//! that every finished job, deletion and reanalysis refreshes for the fleet
-//! view.
+//! that every finished job, deletion and reanalysis refreshes: the auto,
+//! classic and improved forecasts per axis and coefficient for the fleet
+//! view, and the [`precomputed`](super::precomputed) reports of default
+//! requests.
 
 use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, IntervalParams, Model};
 use crate::serial::Serial;
-use crate::storage::{FramePoint, Store, StoreError, StoredForecast};
+use crate::storage::{FramePoint, PrecomputedForecast, Store, StoreError, StoredForecast};
 
 use super::ServiceError;
+use super::precomputed::{inputs_digest, is_precomputed, reports_for};
 
 /// Steps ahead every cached forecast holds; the fleet view reads any
 /// horizon up to this from the cache.
@@ -49,18 +51,20 @@ impl Default for ForecastQuery {
     }
 }
 
-/// A forecast with the history it was made from.
+/// A forecast with the history it was made from: its report typed, or
+/// (`R = serde_json::Value`) as the JSON document [`forecast_document`]
+/// gives.
 #[derive(Debug, Clone)]
-pub struct Forecasted {
+pub struct Forecasted<R = ForecastReport> {
     pub axis: String,
     pub term: Term,
     pub horizon: usize,
     pub holdout: usize,
     pub points: Vec<FramePoint>,
-    pub report: ForecastReport,
+    pub report: R,
 }
 
-impl Forecasted {
+impl<R> Forecasted<R> {
     /// The typical time between consecutive points, µs: the median step,
     /// or `None` with fewer than two distinct times.
     pub fn step_us(&self) -> Option<i64> {
@@ -90,12 +94,48 @@ pub async fn resolve_axis(
     serial: &Serial,
     axis: Option<&str>,
 ) -> Result<String, ServiceError> {
-    let axes = store
-        .gyro_axes(serial)
-        .await?
-        .ok_or_else(|| ServiceError::UnknownGyro {
-            serial: serial.to_string(),
-        })?;
+    pick_axis(serial, store.gyro_axes(serial).await?, axis)
+}
+
+/// The history a request is about, with its axis ([`resolve_axis`]). An
+/// axis asked for is read with the gyro's axes at once (the history of
+/// an axis it lacks is empty), so that a first GET after an upload waits
+/// for one round trip to the database rather than two.
+pub async fn axis_history(
+    store: &Store,
+    serial: &Serial,
+    axis: Option<&str>,
+    term: Term,
+    from_us: Option<i64>,
+    to_us: Option<i64>,
+) -> Result<(String, Vec<FramePoint>), ServiceError> {
+    match axis {
+        Some(asked) => {
+            let (axes, points) = tokio::join!(
+                store.gyro_axes(serial),
+                store.history(serial, asked, term, from_us, to_us)
+            );
+            let axis = pick_axis(serial, axes?, Some(asked))?;
+            Ok((axis, points?))
+        }
+        None => {
+            let axis = resolve_axis(store, serial, None).await?;
+            let points = store.history(serial, &axis, term, from_us, to_us).await?;
+            Ok((axis, points))
+        }
+    }
+}
+
+/// The axis `axis` names among a gyro's `axes` (`None`: an unknown gyro),
+/// or its first.
+fn pick_axis(
+    serial: &Serial,
+    axes: Option<Vec<String>>,
+    axis: Option<&str>,
+) -> Result<String, ServiceError> {
+    let axes = axes.ok_or_else(|| ServiceError::UnknownGyro {
+        serial: serial.to_string(),
+    })?;
     match axis {
         Some(a) if axes.iter().any(|x| x == a) => Ok(a.to_string()),
         Some(a) => Err(ServiceError::UnknownAxis {
@@ -118,32 +158,10 @@ pub async fn forecast(
     serial: &Serial,
     q: &ForecastQuery,
 ) -> Result<Forecasted, ServiceError> {
-    let axis = resolve_axis(store, serial, q.axis.as_deref()).await?;
-    let mut points = store.history(serial, &axis, q.term, None, None).await?;
-    if let Some(last) = q.last {
-        let keep = last.min(points.len());
-        points.drain(..points.len() - keep);
-    }
-    let series: Vec<f64> = points.iter().map(|p| p.value).collect();
-    // The points' standard errors, when every frame has one (frames stored
-    // before they were kept have none).
-    let std_error: Option<Vec<f64>> = points.iter().map(|p| p.std_error).collect();
-    let request = ForecastRequest {
-        model: q.model,
-        horizon: q.horizon,
-        holdout: q.holdout,
-        threshold: q.threshold,
-        intervals: IntervalParams {
-            block: overlap_block(&points),
-            ..IntervalParams::default()
-        },
-        ..ForecastRequest::default()
-    };
-    let report = tokio::task::spawn_blocking(move || {
-        grey::forecast(&series, std_error.as_deref(), &request)
-    })
-    .await
-    .map_err(|_| ServiceError::TaskFailed)??;
+    let (axis, points) = axis_history(store, serial, q.axis.as_deref(), q.term, None, None).await?;
+    let points = trimmed(points, q);
+    let request = request_for(q, &points);
+    let report = compute(&points, request).await?;
     Ok(Forecasted {
         axis,
         term: q.term,
@@ -152,6 +170,106 @@ pub async fn forecast(
         points,
         report,
     })
+}
+
+/// The forecast [`forecast`] makes, as a JSON document: read from the
+/// [`precomputed`](super::precomputed) reports when `q` is a default request and the history
+/// is the one the report was computed from, else computed.
+pub async fn forecast_document(
+    store: &Store,
+    serial: &Serial,
+    q: &ForecastQuery,
+) -> Result<Forecasted<serde_json::Value>, ServiceError> {
+    let (axis, points, stored) = match (q.axis.as_deref(), is_precomputed(q)) {
+        // Every read at once, as in [`axis_history`].
+        (Some(asked), true) => {
+            let (axes, points, stored) = tokio::join!(
+                store.gyro_axes(serial),
+                store.history(serial, asked, q.term, None, None),
+                store.forecast_report(serial, asked, q.term, q.model)
+            );
+            (pick_axis(serial, axes?, Some(asked))?, points?, stored)
+        }
+        (axis, precomputed) => {
+            let (axis, points) = axis_history(store, serial, axis, q.term, None, None).await?;
+            let stored = if precomputed {
+                store.forecast_report(serial, &axis, q.term, q.model).await
+            } else {
+                Ok(None)
+            };
+            (axis, points, stored)
+        }
+    };
+    // An unreadable report is computed again rather than failing the
+    // request.
+    let stored = stored.unwrap_or_else(|e| {
+        tracing::warn!(serial = %serial, axis, error = %e, "precomputed forecast unreadable");
+        None
+    });
+    let points = trimmed(points, q);
+    let request = request_for(q, &points);
+    let report = match stored {
+        Some((inputs, report))
+            if report.is_object() && inputs == inputs_digest(&points, &request) =>
+        {
+            report
+        }
+        _ => serde_json::to_value(compute(&points, request).await?).map_err(|e| {
+            ServiceError::Encoding {
+                detail: e.to_string(),
+            }
+        })?,
+    };
+    Ok(Forecasted {
+        axis,
+        term: q.term,
+        horizon: q.horizon,
+        holdout: q.holdout,
+        points,
+        report,
+    })
+}
+
+/// The last `q.last` points of a history (all without it).
+fn trimmed(mut points: Vec<FramePoint>, q: &ForecastQuery) -> Vec<FramePoint> {
+    if let Some(last) = q.last {
+        let keep = last.min(points.len());
+        points.drain(..points.len() - keep);
+    }
+    points
+}
+
+/// The model request of `q` on a (trimmed) history: its bootstrap resamples
+/// blocks of the history's [`overlap_block`].
+pub fn request_for(q: &ForecastQuery, points: &[FramePoint]) -> ForecastRequest {
+    ForecastRequest {
+        model: q.model,
+        horizon: q.horizon,
+        holdout: q.holdout,
+        threshold: q.threshold,
+        intervals: IntervalParams {
+            block: overlap_block(points),
+            ..IntervalParams::default()
+        },
+        ..ForecastRequest::default()
+    }
+}
+
+/// Forecasts `points` off the async threads. The points' standard errors
+/// are used when every frame has one (frames stored before they were kept
+/// have none).
+async fn compute(
+    points: &[FramePoint],
+    request: ForecastRequest,
+) -> Result<ForecastReport, ServiceError> {
+    let series: Vec<f64> = points.iter().map(|p| p.value).collect();
+    let std_error: Option<Vec<f64>> = points.iter().map(|p| p.std_error).collect();
+    let report = tokio::task::spawn_blocking(move || {
+        grey::forecast(&series, std_error.as_deref(), &request)
+    })
+    .await
+    .map_err(|_| ServiceError::TaskFailed)??;
+    Ok(report)
 }
 
 /// The typical time between consecutive points: the median step.
@@ -239,20 +357,44 @@ pub fn forecasts_for(
 /// One history of a serial: its axis, coefficient and points.
 pub type History = (String, Term, Vec<FramePoint>);
 
-/// The cached forecasts of every history of `serial`, the histories
-/// forecast in parallel (each is independent, and a job's refresh is
-/// otherwise one core's work on 30 long series).
-pub fn cache_forecasts(serial: &str, histories: &[History]) -> Vec<StoredForecast> {
-    use rayon::prelude::*;
-    histories
-        .par_iter()
-        .flat_map_iter(|(axis, term, points)| forecasts_for(serial, axis, *term, points))
-        .collect()
+/// Everything cached for a serial: the fleet's forecasts and the
+/// precomputed reports.
+#[derive(Debug, Default)]
+pub struct Cached {
+    pub forecasts: Vec<StoredForecast>,
+    pub reports: Vec<PrecomputedForecast>,
 }
 
-/// Recomputes and caches every forecast of a serial: each axis, each
-/// coefficient, each cached model.
-pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreError> {
+/// The cached forecasts and precomputed reports of every history of
+/// `serial`, the histories forecast in parallel (each is independent, and
+/// a job's refresh is otherwise one core's work on 30 long series).
+pub fn cache_forecasts(serial: &str, histories: &[History]) -> Cached {
+    use rayon::prelude::*;
+    let (forecasts, reports): (Vec<_>, Vec<_>) = histories
+        .par_iter()
+        .map(|(axis, term, points)| {
+            (
+                forecasts_for(serial, axis, *term, points),
+                reports_for(axis, *term, points),
+            )
+        })
+        .unzip();
+    Cached {
+        forecasts: forecasts.into_iter().flatten().collect(),
+        reports: reports.into_iter().flatten().collect(),
+    }
+}
+
+/// Recomputes and caches every forecast of a serial (each axis, each
+/// coefficient, each cached model) and its precomputed reports. With a
+/// `pool` (a worker's analysis pool, at low priority) the models run
+/// there, so that a job's refresh does not take the CPU from GETs;
+/// without, on tokio's blocking threads.
+pub async fn refresh_forecasts(
+    store: &Store,
+    serial: &str,
+    pool: Option<&rayon::ThreadPool>,
+) -> Result<(), StoreError> {
     let mut histories: Vec<History> = Vec::new();
     for axis in store.axes_of(serial).await? {
         for term in Term::ALL {
@@ -261,10 +403,22 @@ pub async fn refresh_forecasts(store: &Store, serial: &str) -> Result<(), StoreE
         }
     }
     let owned = serial.to_string();
-    let all = tokio::task::spawn_blocking(move || cache_forecasts(&owned, &histories))
+    let work = move || cache_forecasts(&owned, &histories);
+    let cached = match pool {
+        Some(pool) => {
+            let (tx, rx) = tokio::sync::oneshot::channel();
+            pool.spawn(move || {
+                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+                let _ = tx.send(outcome);
+            });
+            rx.await.ok().and_then(Result::ok)
+        }
+        None => tokio::task::spawn_blocking(work).await.ok(),
+    }
+    .unwrap_or_default();
+    store
+        .replace_cached(serial, &cached.forecasts, &cached.reports)
         .await
-        .unwrap_or_default();
-    store.replace_forecasts(serial, &all).await
 }
 
 #[cfg(test)]

@@ -5,6 +5,8 @@
 //!   threads, deduplication and batch chaining, and storing it with its job;
 //! - [`forecast`]: a forecast of a gyro's history on demand, the forecast
 //!   cache that every job refreshes, and the horizon defaults;
+//! - [`precomputed`]: the reports of default forecast requests, computed
+//!   with that cache and read back when the history is unchanged;
 //! - [`fleet`]: the fleet ranking read from that cache, through
 //!   [`fleet_copy`], each node's copy of it kept current by generation;
 //! - [`reanalysis`]: re-running every run of a gyro with new parameters.
@@ -16,6 +18,7 @@ pub mod fleet;
 pub mod fleet_copy;
 pub mod forecast;
 pub mod ingest;
+pub mod precomputed;
 pub mod reanalysis;
 
 use thiserror::Error;
@@ -76,4 +79,7 @@ pub enum ServiceError {
     /// A task of the CPU pool ended without an answer.
     #[error("a background task failed")]
     TaskFailed,
+    /// A result could not be encoded as JSON.
+    #[error("the result could not be encoded: {detail}")]
+    Encoding { detail: String },
 }

@@ -270,6 +270,23 @@ const TABLES: &[Table] = &[
         identity: false,
     },
     Table {
+        // Each report is a JSON document of tens of kB: small pages, one
+        // row per INSERT.
+        name: "forecast_reports",
+        columns: &[
+            ("serial", Text),
+            ("axis", Text),
+            ("coefficient", Text),
+            ("model", Text),
+            ("inputs", Text),
+            ("report", Text),
+        ],
+        key: &["serial", "axis", "coefficient", "model"],
+        page: 100,
+        one_row_inserts: true,
+        identity: false,
+    },
+    Table {
         name: "api_keys",
         columns: &[
             ("id", Int),

@@ -4,6 +4,7 @@
 use sqlx::Row;
 use sqlx::any::AnyRow;
 
+use super::PrecomputedForecast;
 use super::records::GyroRecord;
 use super::{Store, StoreError, now_us};
 use crate::fit::Term;
@@ -40,13 +41,26 @@ pub struct StoredForecast {
 pub type FleetRow = StoredForecast;
 
 impl Store {
-    /// Replaces every cached forecast of a serial in one transaction.
+    /// Replaces every cached forecast of a serial in one transaction, and
+    /// removes its precomputed reports.
     pub async fn replace_forecasts(
         &self,
         serial: &str,
         forecasts: &[StoredForecast],
     ) -> Result<(), StoreError> {
+        self.replace_cached(serial, forecasts, &[]).await
+    }
+
+    /// Replaces every cached forecast and precomputed report of a serial
+    /// in one transaction.
+    pub async fn replace_cached(
+        &self,
+        serial: &str,
+        forecasts: &[StoredForecast],
+        reports: &[PrecomputedForecast],
+    ) -> Result<(), StoreError> {
         let mut tx = self.pool.begin().await?;
+        Store::insert_reports_in(&mut tx, serial, reports).await?;
         sqlx::query("DELETE FROM forecasts WHERE serial = $1")
             .bind(serial)
             .execute(&mut *tx)

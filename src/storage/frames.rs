@@ -92,8 +92,27 @@ pub(super) async fn insert_frames(
 impl Store {
     /// The history of one coefficient of one axis of a serial, from all its
     /// runs, ordered by time; `from_us`/`to_us` bound it inclusively.
-    /// Frames that did not resolve the term are not points of it.
+    /// Frames that did not resolve the term are not points of it. Concurrent
+    /// reads of one whole history share a query (the first reads after an
+    /// upload: its history GET and its forecasts' at once).
     pub async fn history(
+        &self,
+        serial: &str,
+        axis: &str,
+        term: Term,
+        from_us: Option<i64>,
+        to_us: Option<i64>,
+    ) -> Result<Vec<FramePoint>, StoreError> {
+        if from_us.is_some() || to_us.is_some() {
+            return self.read_history(serial, axis, term, from_us, to_us).await;
+        }
+        let key = (serial.to_string(), axis.to_string(), term);
+        (self.shared.histories)
+            .read(&key, || self.read_history(serial, axis, term, None, None))
+            .await
+    }
+
+    async fn read_history(
         &self,
         serial: &str,
         axis: &str,
@@ -168,8 +187,15 @@ impl Store {
     }
 
     /// `None` for an unknown serial, else the axes that have frames: the
-    /// two lookups every history and forecast starts with, in one query.
+    /// two lookups every history and forecast starts with, in one query,
+    /// shared by concurrent readers of one serial.
     pub async fn gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
+        (self.shared.axes)
+            .read(&serial.to_string(), || self.read_gyro_axes(serial))
+            .await
+    }
+
+    async fn read_gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
         let packed: Option<Option<String>> = sqlx::query_scalar(AssertSqlSafe(format!(
             "SELECT (SELECT {} FROM ( \
                  SELECT DISTINCT a.value FROM {} \

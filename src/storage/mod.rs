@@ -16,6 +16,7 @@
 mod backend;
 mod copy;
 mod deliveries;
+mod forecast_reports;
 mod forecasts;
 mod frames;
 mod fresh_reads;
@@ -33,6 +34,8 @@ use sqlx::AnyPool;
 use sqlx::{Any, Transaction};
 use thiserror::Error;
 
+use crate::fit::Term;
+
 pub use backend::{Backend, database_path};
 pub use copy::{CopyError, CopyReport, TableCount, copy_database, same_database};
 
@@ -40,6 +43,7 @@ pub use crate::job::JobStatus;
 pub use deliveries::{
     AttemptOutcome, BusyDeliveries, CallbackRecord, DeliveryAttempt, DueDelivery,
 };
+pub use forecast_reports::PrecomputedForecast;
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
 pub use jobs::{ClaimedJob, JobFilter, QueueFull};
@@ -118,7 +122,7 @@ pub struct Store {
     /// process holding the instance lock writes those, so a cache keyed on
     /// them (the HTTP layer's) is never stale.
     generations: Arc<generations::Generations>,
-    /// Concurrent reads of one generation or key share a query (each
+    /// Concurrent reads of one generation, key, gyro's axes or history share a query (each
     /// still sees every commit before it arrived).
     shared: Arc<SharedReads>,
 }
@@ -128,6 +132,8 @@ struct SharedReads {
     generations: fresh_reads::FreshReads<String, u64>,
     keys: fresh_reads::FreshReads<i64, Option<StoredKey>>,
     key_count: fresh_reads::FreshReads<(), i64>,
+    axes: fresh_reads::FreshReads<String, Option<Vec<String>>>,
+    histories: fresh_reads::FreshReads<(String, String, Term), Vec<FramePoint>>,
 }
 
 impl std::fmt::Debug for SharedReads {

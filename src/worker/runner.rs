@@ -232,6 +232,33 @@ impl Ctx {
         Ok(Turn::Worked)
     }
 
+    /// Awaits `work` while renewing the job's lease every third of it with
+    /// the latest `progress`; `None` when the lease was lost (the job was
+    /// canceled or taken over), and `work` is then dropped.
+    async fn with_heartbeat<T>(
+        &self,
+        job: &ClaimedJob,
+        progress: &AtomicU64,
+        work: impl std::future::Future<Output = T>,
+    ) -> Option<T> {
+        let heartbeat_every = self.config.lease / 3;
+        let mut work = std::pin::pin!(work);
+        loop {
+            tokio::select! {
+                r = &mut work => return Some(r),
+                _ = tokio::time::sleep(heartbeat_every) => {
+                    let p = f64::from_bits(progress.load(Ordering::Relaxed)).min(0.99);
+                    let until = now_us() + self.config.lease.as_micros() as i64;
+                    match self.store.heartbeat(job.id, &self.config.owner, until, p).await {
+                        Ok(true) => {}
+                        Ok(false) => return None,
+                        Err(e) => tracing::warn!(job = job.id, error = %e, "heartbeat failed"),
+                    }
+                }
+            }
+        }
+    }
+
     async fn execute(&self, job: &ClaimedJob) -> Result<bool, Failure> {
         let store = &self.store;
         let run = store
@@ -274,21 +301,8 @@ impl Ctx {
                 let _ = tx.send(outcome);
             });
         }
-        let heartbeat_every = self.config.lease / 3;
-        let mut rx = rx;
-        let outcome = loop {
-            tokio::select! {
-                r = &mut rx => break r,
-                _ = tokio::time::sleep(heartbeat_every) => {
-                    let p = f64::from_bits(progress.load(Ordering::Relaxed)).min(0.99);
-                    let until = now_us() + self.config.lease.as_micros() as i64;
-                    match store.heartbeat(job.id, &self.config.owner, until, p).await {
-                        Ok(true) => {}
-                        Ok(false) => return Ok(false),
-                        Err(e) => tracing::warn!(job = job.id, error = %e, "heartbeat failed"),
-                    }
-                }
-            }
+        let Some(outcome) = self.with_heartbeat(job, &progress, rx).await else {
+            return Ok(false);
         };
         let report = match outcome {
             Err(_) => {
@@ -323,8 +337,14 @@ impl Ctx {
         // job is marked succeeded: a client that sees "succeeded" sees its
         // run in the fleet too. A crash in between leaves the job running;
         // its lease expires and the analysis runs again.
-        if let Err(e) = refresh_forecasts(store, &run.serial).await {
-            tracing::warn!(serial = %run.serial, error = %e, "could not refresh forecasts");
+        // It can take seconds for long histories: the lease is kept meanwhile.
+        let refresh = refresh_forecasts(store, &run.serial, Some(&*self.pool));
+        match self.with_heartbeat(job, &progress, refresh).await {
+            None => return Ok(false),
+            Some(Err(e)) => {
+                tracing::warn!(serial = %run.serial, error = %e, "could not refresh forecasts");
+            }
+            Some(Ok(())) => {}
         }
         store
             .complete(job.id, owner)
