@@ -65,6 +65,17 @@ pub struct Forecasted<R = ForecastReport> {
 }
 
 impl<R> Forecasted<R> {
+    fn of(q: &ForecastQuery, axis: String, points: Vec<FramePoint>, report: R) -> Self {
+        Forecasted {
+            axis,
+            term: q.term,
+            horizon: q.horizon,
+            holdout: q.holdout,
+            points,
+            report,
+        }
+    }
+
     /// The typical time between consecutive points, µs: the median step,
     /// or `None` with fewer than two distinct times.
     pub fn step_us(&self) -> Option<i64> {
@@ -162,14 +173,7 @@ pub async fn forecast(
     let points = trimmed(points, q);
     let request = request_for(q, &points);
     let report = compute(&points, request).await?;
-    Ok(Forecasted {
-        axis,
-        term: q.term,
-        horizon: q.horizon,
-        holdout: q.holdout,
-        points,
-        report,
-    })
+    Ok(Forecasted::of(q, axis, points, report))
 }
 
 /// The forecast [`forecast`] makes, as a JSON document: read from the
@@ -220,14 +224,7 @@ pub async fn forecast_document(
             }
         })?,
     };
-    Ok(Forecasted {
-        axis,
-        term: q.term,
-        horizon: q.horizon,
-        holdout: q.holdout,
-        points,
-        report,
-    })
+    Ok(Forecasted::of(q, axis, points, report))
 }
 
 /// The last `q.last` points of a history (all without it).
