@@ -122,8 +122,8 @@ pub struct Store {
     /// process holding the instance lock writes those, so a cache keyed on
     /// them (the HTTP layer's) is never stale.
     generations: Arc<generations::Generations>,
-    /// Concurrent reads of one generation, key, gyro's axes or history share a query (each
-    /// still sees every commit before it arrived).
+    /// Concurrent reads of one generation, key, gyro's axes or history
+    /// share a query (each still sees every commit before it arrived).
     shared: Arc<SharedReads>,
 }
 
