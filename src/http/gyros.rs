@@ -7,7 +7,7 @@ use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
-use super::cache::cached;
+use super::cache::{Fresh, cached_fresh};
 use super::negotiate::{self, Representation};
 use super::params::{PathSerial, rfc3339};
 use super::problem::ApiError;
@@ -106,14 +106,14 @@ pub async fn coefficients(
         raw.as_deref().unwrap_or("")
     );
     let filename = history_filename(&serial, &query);
-    let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
     let content_type = match rep {
         Representation::Json => JSON,
         Representation::Csv => csv::CONTENT_TYPE,
     };
-    let resp = cached(&cache, key, generation, content_type, || async move {
-        let (axis, points) = forecast::axis_history(
+    let generation = serial_generation(state.clone(), serial.clone());
+    let resp = cached_fresh(&cache, key, content_type, generation, || async move {
+        let history = forecast::axis_history(
             &state.store,
             &serial,
             query.axis.as_deref(),
@@ -122,21 +122,25 @@ pub async fn coefficients(
             query.to_us,
         )
         .await?;
-        match rep {
+        let points = &history.points;
+        let body = match rep {
             Representation::Json => json_bytes(&json!({
                 "serial": serial,
-                "axis": axis,
+                "axis": history.axis,
                 "coefficient": query.term.name(),
                 "unit": query.term.unit(),
-                "points": points_json(&points),
+                "points": points_json(points),
                 "method_version": method::METHOD_VERSION,
-                "warnings": history_warnings(&points),
-            })),
-            Representation::Csv => Ok(bytes::Bytes::from(csv::history_csv(
-                query.term,
-                &history_points(&points),
-            ))),
-        }
+                "warnings": history_warnings(points),
+            }))?,
+            Representation::Csv => {
+                bytes::Bytes::from(csv::history_csv(query.term, &history_points(points)))
+            }
+        };
+        Ok(Fresh {
+            generation: history.generation,
+            body,
+        })
     })
     .await?;
     Ok(negotiate::finish(resp, rep, &filename))
@@ -199,9 +203,9 @@ pub async fn forecast(
 ) -> Result<Response, ApiError> {
     let query = ForecastQuery::parse(raw.as_deref())?;
     let key = format!("forecast/{serial}?{}", raw.as_deref().unwrap_or(""));
-    let generation = state.store.serial_generation(&serial).await?;
     let cache = state.cache.clone();
-    cached(&cache, key, generation, JSON, || async move {
+    let generation = serial_generation(state.clone(), serial.clone());
+    cached_fresh(&cache, key, JSON, generation, || async move {
         let f = forecast::forecast_document(&state.store, &serial, &query).await?;
         let times = f.forecast_times_us();
         let step_s = f.step_us().map(|s| s as f64 / 1e6);
@@ -226,9 +230,18 @@ pub async fn forecast(
         }
         v["forecast_t"] = json!(times.into_iter().map(rfc3339).collect::<Vec<_>>());
         v["step_s"] = json!(step_s);
-        json_bytes(&v)
+        Ok(Fresh {
+            generation: f.generation,
+            body: json_bytes(&v)?,
+        })
     })
     .await
+}
+
+/// The generation of `serial`'s data, read when awaited (for
+/// [`cached_fresh`]).
+async fn serial_generation(state: AppState, serial: Serial) -> Result<u64, ApiError> {
+    Ok(state.store.serial_generation(&serial).await?)
 }
 
 pub async fn reanalyze(

@@ -8,7 +8,9 @@
 use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::{self, DEFAULT_HORIZON, ForecastReport, ForecastRequest, IntervalParams, Model};
 use crate::serial::Serial;
-use crate::storage::{FramePoint, PrecomputedForecast, Store, StoreError, StoredForecast};
+use crate::storage::{
+    AtGeneration, FramePoint, PrecomputedForecast, Store, StoreError, StoredForecast,
+};
 
 use super::ServiceError;
 use super::precomputed::{inputs_digest, is_precomputed, reports_for};
@@ -62,17 +64,21 @@ pub struct Forecasted<R = ForecastReport> {
     pub holdout: usize,
     pub points: Vec<FramePoint>,
     pub report: R,
+    /// The generation of the gyro's data the forecast shows
+    /// ([`AxisHistory::generation`]).
+    pub generation: Option<u64>,
 }
 
 impl<R> Forecasted<R> {
-    fn of(q: &ForecastQuery, axis: String, points: Vec<FramePoint>, report: R) -> Self {
+    fn of(q: &ForecastQuery, history: AxisHistory, report: R) -> Self {
         Forecasted {
-            axis,
+            axis: history.axis,
             term: q.term,
             horizon: q.horizon,
             holdout: q.holdout,
-            points,
+            points: history.points,
             report,
+            generation: history.generation,
         }
     }
 
@@ -105,7 +111,32 @@ pub async fn resolve_axis(
     serial: &Serial,
     axis: Option<&str>,
 ) -> Result<String, ServiceError> {
-    pick_axis(serial, store.gyro_axes(serial).await?, axis)
+    pick_axis(serial, store.gyro_axes(serial).await?.value, axis)
+}
+
+/// A history with its axis, and the generation of the gyro's data it
+/// shows: `None` when its reads saw different ones (a change landed
+/// between them), so that it must not be cached under either.
+#[derive(Debug, Clone)]
+pub struct AxisHistory {
+    pub axis: String,
+    pub points: Vec<FramePoint>,
+    pub generation: Option<u64>,
+}
+
+impl AxisHistory {
+    fn of(
+        serial: &Serial,
+        axes: AtGeneration<Option<Vec<String>>>,
+        asked: Option<&str>,
+        points: AtGeneration<Vec<FramePoint>>,
+    ) -> Result<Self, ServiceError> {
+        Ok(AxisHistory {
+            axis: pick_axis(serial, axes.value, asked)?,
+            generation: (axes.generation == points.generation).then_some(points.generation),
+            points: points.value,
+        })
+    }
 }
 
 /// The history a request is about, with its axis ([`resolve_axis`]). An
@@ -119,20 +150,20 @@ pub async fn axis_history(
     term: Term,
     from_us: Option<i64>,
     to_us: Option<i64>,
-) -> Result<(String, Vec<FramePoint>), ServiceError> {
+) -> Result<AxisHistory, ServiceError> {
     match axis {
         Some(asked) => {
             let (axes, points) = tokio::join!(
                 store.gyro_axes(serial),
                 store.history(serial, asked, term, from_us, to_us)
             );
-            let axis = pick_axis(serial, axes?, Some(asked))?;
-            Ok((axis, points?))
+            AxisHistory::of(serial, axes?, Some(asked), points?)
         }
         None => {
-            let axis = resolve_axis(store, serial, None).await?;
+            let axes = store.gyro_axes(serial).await?;
+            let axis = pick_axis(serial, axes.value.clone(), None)?;
             let points = store.history(serial, &axis, term, from_us, to_us).await?;
-            Ok((axis, points))
+            AxisHistory::of(serial, axes, Some(&axis), points)
         }
     }
 }
@@ -169,11 +200,11 @@ pub async fn forecast(
     serial: &Serial,
     q: &ForecastQuery,
 ) -> Result<Forecasted, ServiceError> {
-    let (axis, points) = axis_history(store, serial, q.axis.as_deref(), q.term, None, None).await?;
-    let points = trimmed(points, q);
-    let request = request_for(q, &points);
-    let report = compute(&points, request).await?;
-    Ok(Forecasted::of(q, axis, points, report))
+    let mut history = axis_history(store, serial, q.axis.as_deref(), q.term, None, None).await?;
+    history.points = trimmed(history.points, q);
+    let request = request_for(q, &history.points);
+    let report = compute(&history.points, request).await?;
+    Ok(Forecasted::of(q, history, report))
 }
 
 /// The forecast [`forecast`] makes, as a JSON document: read from the
@@ -184,7 +215,7 @@ pub async fn forecast_document(
     serial: &Serial,
     q: &ForecastQuery,
 ) -> Result<Forecasted<serde_json::Value>, ServiceError> {
-    let (axis, points, stored) = match (q.axis.as_deref(), is_precomputed(q)) {
+    let (mut history, stored) = match (q.axis.as_deref(), is_precomputed(q)) {
         // Every read at once, as in [`axis_history`].
         (Some(asked), true) => {
             let (axes, points, stored) = tokio::join!(
@@ -192,39 +223,44 @@ pub async fn forecast_document(
                 store.history(serial, asked, q.term, None, None),
                 store.forecast_report(serial, asked, q.term, q.model)
             );
-            (pick_axis(serial, axes?, Some(asked))?, points?, stored)
+            (
+                AxisHistory::of(serial, axes?, Some(asked), points?)?,
+                stored,
+            )
         }
         (axis, precomputed) => {
-            let (axis, points) = axis_history(store, serial, axis, q.term, None, None).await?;
+            let history = axis_history(store, serial, axis, q.term, None, None).await?;
             let stored = if precomputed {
-                store.forecast_report(serial, &axis, q.term, q.model).await
+                store
+                    .forecast_report(serial, &history.axis, q.term, q.model)
+                    .await
             } else {
                 Ok(None)
             };
-            (axis, points, stored)
+            (history, stored)
         }
     };
     // An unreadable report is computed again rather than failing the
     // request.
     let stored = stored.unwrap_or_else(|e| {
-        tracing::warn!(serial = %serial, axis, error = %e, "precomputed forecast unreadable");
+        tracing::warn!(serial = %serial, axis = history.axis, error = %e, "precomputed forecast unreadable");
         None
     });
-    let points = trimmed(points, q);
-    let request = request_for(q, &points);
+    history.points = trimmed(history.points, q);
+    let request = request_for(q, &history.points);
     let report = match stored {
         Some((inputs, report))
-            if report.is_object() && inputs == inputs_digest(&points, &request) =>
+            if report.is_object() && inputs == inputs_digest(&history.points, &request) =>
         {
             report
         }
-        _ => serde_json::to_value(compute(&points, request).await?).map_err(|e| {
+        _ => serde_json::to_value(compute(&history.points, request).await?).map_err(|e| {
             ServiceError::Encoding {
                 detail: e.to_string(),
             }
         })?,
     };
-    Ok(Forecasted::of(q, axis, points, report))
+    Ok(Forecasted::of(q, history, report))
 }
 
 /// The last `q.last` points of a history (all without it).
@@ -395,7 +431,7 @@ pub async fn refresh_forecasts(
     let mut histories: Vec<History> = Vec::new();
     for axis in store.axes_of(serial).await? {
         for term in Term::ALL {
-            let points = store.history(serial, &axis, term, None, None).await?;
+            let points = store.history(serial, &axis, term, None, None).await?.value;
             histories.push((axis.clone(), term, points));
         }
     }
@@ -476,6 +512,7 @@ mod tests {
             holdout: 2,
             points,
             report,
+            generation: None,
         };
         // Steps 20, 20, 60, 20, 20, 860 s -> median 20 s, after 1000 s.
         assert_eq!(f.step_us(), Some(20_000_000));

@@ -3,6 +3,7 @@
 
 use sqlx::{Any, Row, Transaction};
 
+use super::generations::{self, AtGeneration};
 use super::{Store, StoreError};
 use crate::fit::Term;
 use sqlx::AssertSqlSafe;
@@ -94,7 +95,8 @@ impl Store {
     /// runs, ordered by time; `from_us`/`to_us` bound it inclusively.
     /// Frames that did not resolve the term are not points of it. Concurrent
     /// reads of one whole history share a query (the first reads after an
-    /// upload: its history GET and its forecasts' at once).
+    /// upload: its history GET and its forecasts' at once). It comes with
+    /// the generation of the serial's data it shows.
     pub async fn history(
         &self,
         serial: &str,
@@ -102,7 +104,7 @@ impl Store {
         term: Term,
         from_us: Option<i64>,
         to_us: Option<i64>,
-    ) -> Result<Vec<FramePoint>, StoreError> {
+    ) -> Result<AtGeneration<Vec<FramePoint>>, StoreError> {
         if from_us.is_some() || to_us.is_some() {
             return self.read_history(serial, axis, term, from_us, to_us).await;
         }
@@ -119,7 +121,7 @@ impl Store {
         term: Term,
         from_us: Option<i64>,
         to_us: Option<i64>,
-    ) -> Result<Vec<FramePoint>, StoreError> {
+    ) -> Result<AtGeneration<Vec<FramePoint>>, StoreError> {
         let col = column(term);
         let db = self.backend;
         // One row holding the whole series: sqlx hands rows over one by one
@@ -132,18 +134,22 @@ impl Store {
             db.exact_real_text(&format!("f.{col}")),
             db.exact_real_text(&format!("f.{col}_se")),
         ));
-        let packed: Option<String> = sqlx::query_scalar(AssertSqlSafe(format!(
-            "SELECT {} \
-             FROM frames f JOIN runs r ON r.id = f.run_id \
-             WHERE r.serial = $1 AND f.axis = $2 AND f.{col} IS NOT NULL AND ($3 IS NULL OR f.t_us >= $3) AND ($4 IS NULL OR f.t_us <= $4)",
-            db.json_agg(&point, "f.t_us, f.run_id, f.frame_index")
-        )))
-        .bind(serial)
-        .bind(axis)
-        .bind(from_us)
-        .bind(to_us)
-        .fetch_one(&self.reads)
-        .await?;
+        let before = self.generations.of(serial);
+        let (packed, generation): (Option<String>, Option<i64>) =
+            sqlx::query_as(AssertSqlSafe(format!(
+                "SELECT {}, {} \
+                 FROM frames f JOIN runs r ON r.id = f.run_id \
+                 WHERE r.serial = $1 AND f.axis = $2 AND f.{col} IS NOT NULL AND ($3 IS NULL OR f.t_us >= $3) AND ($4 IS NULL OR f.t_us <= $4)",
+                db.json_agg(&point, "f.t_us, f.run_id, f.frame_index"),
+                generations::shared_sql(db, "$1")
+            )))
+            .bind(serial)
+            .bind(axis)
+            .bind(from_us)
+            .bind(to_us)
+            .fetch_one(&self.reads)
+            .await?;
+        let generation = self.read_generation(before, generation);
         let rows: Vec<HistoryRow> = serde_json::from_str(packed.as_deref().unwrap_or("[]"))
             .map_err(|e| StoreError::Corrupt(format!("history of {serial}/{axis}: {e}")))?;
         rows.into_iter()
@@ -169,7 +175,8 @@ impl Store {
                     })
                 },
             )
-            .collect()
+            .collect::<Result<_, _>>()
+            .map(|value| AtGeneration { generation, value })
     }
 
     /// Axes that have frames for a serial: those of its analysed runs
@@ -188,31 +195,46 @@ impl Store {
 
     /// `None` for an unknown serial, else the axes that have frames: the
     /// two lookups every history and forecast starts with, in one query,
-    /// shared by concurrent readers of one serial.
-    pub async fn gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
+    /// shared by concurrent readers of one serial; with the generation of
+    /// the serial's data they show.
+    pub async fn gyro_axes(
+        &self,
+        serial: &str,
+    ) -> Result<AtGeneration<Option<Vec<String>>>, StoreError> {
         (self.shared.axes)
             .read(&serial.to_string(), || self.read_gyro_axes(serial))
             .await
     }
 
-    async fn read_gyro_axes(&self, serial: &str) -> Result<Option<Vec<String>>, StoreError> {
-        let packed: Option<Option<String>> = sqlx::query_scalar(AssertSqlSafe(format!(
-            "SELECT (SELECT {} FROM ( \
-                 SELECT DISTINCT a.value FROM {} \
-                 WHERE r.serial = g.serial AND r.analysis_json IS NOT NULL) AS axes) \
-             FROM gyros g WHERE g.serial = $1",
-            self.backend.json_agg("axes.value", "axes.value"),
-            self.backend.run_axes()
-        )))
-        .bind(serial)
-        .fetch_optional(&self.reads)
-        .await?;
-        packed
-            .map(|p| {
-                serde_json::from_str(p.as_deref().unwrap_or("[]"))
+    async fn read_gyro_axes(
+        &self,
+        serial: &str,
+    ) -> Result<AtGeneration<Option<Vec<String>>>, StoreError> {
+        let before = self.generations.of(serial);
+        let (known, packed, generation): (i64, Option<String>, Option<i64>) =
+            sqlx::query_as(AssertSqlSafe(format!(
+                "SELECT CAST(CASE WHEN EXISTS (SELECT 1 FROM gyros WHERE serial = $1) THEN 1 ELSE 0 END AS BIGINT), \
+                   (SELECT {} FROM ( \
+                     SELECT DISTINCT a.value FROM {} \
+                     WHERE r.serial = $1 AND r.analysis_json IS NOT NULL) AS axes), \
+                   {}",
+                self.backend.json_agg("axes.value", "axes.value"),
+                self.backend.run_axes(),
+                generations::shared_sql(self.backend, "$1")
+            )))
+            .bind(serial)
+            .fetch_one(&self.reads)
+            .await?;
+        let axes = (known != 0)
+            .then(|| {
+                serde_json::from_str(packed.as_deref().unwrap_or("[]"))
                     .map_err(|e| StoreError::Corrupt(format!("axes of {serial}: {e}")))
             })
-            .transpose()
+            .transpose()?;
+        Ok(AtGeneration {
+            generation: self.read_generation(before, generation),
+            value: axes,
+        })
     }
 
     /// The latest frame of each axis of a serial.

@@ -18,7 +18,30 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use sqlx::{Any, AnyPool, Transaction};
 
-use super::StoreError;
+use super::{Backend, StoreError};
+
+/// A value read with the generation of its serial's data, taken in the
+/// same statement on PostgreSQL (one snapshot) and just before the
+/// statement on SQLite (only this process writes, and it bumps after
+/// commit): the value shows every change up to that generation. A cache
+/// may then file the value under it without a separate generation read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtGeneration<T> {
+    pub generation: u64,
+    pub value: T,
+}
+
+/// The SQL expression of the shared generation of the serial bound as
+/// `param`, for a statement that reads it with its data: NULL on SQLite,
+/// whose generations are counted in memory ([`Generations`]).
+pub(super) fn shared_sql(backend: Backend, param: &str) -> String {
+    match backend {
+        Backend::Sqlite => "CAST(NULL AS BIGINT)".into(),
+        Backend::Postgres => {
+            format!("COALESCE((SELECT gen FROM generations WHERE serial = {param}), 0)")
+        }
+    }
+}
 
 /// The shared generation of `serial` (`""`: the whole store's).
 pub(super) async fn shared_of(reads: &AnyPool, serial: &str) -> Result<u64, StoreError> {

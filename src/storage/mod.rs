@@ -46,6 +46,7 @@ pub use deliveries::{
 pub use forecast_reports::PrecomputedForecast;
 pub use forecasts::{FleetRow, StoredForecast};
 pub use frames::{FramePoint, FrameRow};
+pub use generations::AtGeneration;
 pub use jobs::{ClaimedJob, JobFilter, QueueFull};
 pub use keys::{KeyRecord, StoredKey};
 pub use notify::JobWakeups;
@@ -132,8 +133,8 @@ struct SharedReads {
     generations: fresh_reads::FreshReads<String, u64>,
     keys: fresh_reads::FreshReads<i64, Option<StoredKey>>,
     key_count: fresh_reads::FreshReads<(), i64>,
-    axes: fresh_reads::FreshReads<String, Option<Vec<String>>>,
-    histories: fresh_reads::FreshReads<(String, String, Term), Vec<FramePoint>>,
+    axes: fresh_reads::FreshReads<String, AtGeneration<Option<Vec<String>>>>,
+    histories: fresh_reads::FreshReads<(String, String, Term), AtGeneration<Vec<FramePoint>>>,
 }
 
 impl std::fmt::Debug for SharedReads {
@@ -225,6 +226,16 @@ impl Store {
                 generations::shared_of(&self.reads, serial)
             })
             .await
+    }
+
+    /// The generation a statement read with its data
+    /// ([`generations::shared_sql`], `column`), or on SQLite the one this
+    /// process counted just before the statement (`before`).
+    fn read_generation(&self, before: u64, column: Option<i64>) -> u64 {
+        match self.backend {
+            Backend::Sqlite => before,
+            Backend::Postgres => column.map_or(0, i64::unsigned_abs),
+        }
     }
 
     /// The serials whose data changed after the store's generation was
