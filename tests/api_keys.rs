@@ -174,6 +174,57 @@ async fn the_first_key_closes_a_running_open_server() {
     assert_problem(resp, 401, "GET", "/v1/fleet").await;
 }
 
+/// An open server answers reads while it checks that no key exists yet;
+/// the first read after a key appears is answered as the key's caller,
+/// not as the keyless operator it was started for.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_first_read_after_a_key_appears_is_answered_as_its_caller() {
+    let app = common::spawn_app_in(tempfile::tempdir().unwrap(), |c| {
+        c.webhook_allow = vec!["127.0.0.1".parse().unwrap()];
+    })
+    .await;
+    let body = common::sim::rate_csv(app.dir.path(), "k.csv", "x", 60, Some(3));
+    let resp = app
+        .client
+        .post(app.url(&format!(
+            "{UPLOAD}&callback_url=http%3A%2F%2F127.0.0.1%3A9%2Fhook"
+        )))
+        .header("content-type", "text/csv")
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 202);
+    let created: Value = resp.json().await.unwrap();
+    let job = format!("/v1/jobs/{}", created["job"]["id"]);
+    let keyless: Value = app
+        .client
+        .get(app.url(&job))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(keyless["callback"]["detail"], "full", "{keyless}");
+
+    let read = create(&app.db_path(), "read");
+    let resp = app
+        .client
+        .get(app.url(&job))
+        .bearer_auth(&read)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 200);
+    let as_reader: Value = resp.json().await.unwrap();
+    common::openapi::check_response("GET", "/v1/jobs/{id}", 200, &as_reader);
+    assert_eq!(as_reader["callback"]["detail"], "summary", "{as_reader}");
+    assert!(as_reader["callback"].get("url").is_none(), "{as_reader}");
+    let resp = app.client.get(app.url(&job)).send().await.unwrap();
+    assert_problem(resp, 401, "GET", "/v1/jobs/{id}").await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn beyond_loopback_a_key_is_required_to_start() {
     let dir = tempfile::tempdir().unwrap();
