@@ -197,15 +197,7 @@ async fn the_first_read_after_a_key_appears_is_answered_as_its_caller() {
     assert_eq!(resp.status(), 202);
     let created: Value = resp.json().await.unwrap();
     let job = format!("/v1/jobs/{}", created["job"]["id"]);
-    let keyless: Value = app
-        .client
-        .get(app.url(&job))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let keyless = common::api::get_json(&app, &job).await;
     assert_eq!(keyless["callback"]["detail"], "full", "{keyless}");
 
     let read = create(&app.db_path(), "read");
