@@ -105,15 +105,6 @@ impl<R> Forecasted<R> {
     }
 }
 
-/// The axis a request is about: the one asked for, or the gyro's first.
-pub async fn resolve_axis(
-    store: &Store,
-    serial: &Serial,
-    axis: Option<&str>,
-) -> Result<String, ServiceError> {
-    pick_axis(serial, store.gyro_axes(serial).await?.value, axis)
-}
-
 /// A history with its axis, and the generation of the gyro's data it
 /// shows: `None` when its reads saw different ones (a change landed
 /// between them), so that it must not be cached under either.
@@ -125,21 +116,18 @@ pub struct AxisHistory {
 }
 
 impl AxisHistory {
-    fn of(
-        serial: &Serial,
-        axes: AtGeneration<Option<Vec<String>>>,
-        asked: Option<&str>,
-        points: AtGeneration<Vec<FramePoint>>,
-    ) -> Result<Self, ServiceError> {
-        Ok(AxisHistory {
-            axis: pick_axis(serial, axes.value, asked)?,
-            generation: (axes.generation == points.generation).then_some(points.generation),
+    /// The history of `axis`, picked from axes read at `axes_generation`.
+    fn of(axis: String, axes_generation: u64, points: AtGeneration<Vec<FramePoint>>) -> Self {
+        AxisHistory {
+            axis,
+            generation: (axes_generation == points.generation).then_some(points.generation),
             points: points.value,
-        })
+        }
     }
 }
 
-/// The history a request is about, with its axis ([`resolve_axis`]). An
+/// The history a request is about, with its axis: the one asked for, or
+/// the gyro's first. An
 /// axis asked for is read with the gyro's axes at once (the history of
 /// an axis it lacks is empty), so that a first GET after an upload waits
 /// for one round trip to the database rather than two.
@@ -157,13 +145,15 @@ pub async fn axis_history(
                 store.gyro_axes(serial),
                 store.history(serial, asked, term, from_us, to_us)
             );
-            AxisHistory::of(serial, axes?, Some(asked), points?)
+            let axes = axes?;
+            let axis = pick_axis(serial, axes.value, Some(asked))?;
+            Ok(AxisHistory::of(axis, axes.generation, points?))
         }
         None => {
             let axes = store.gyro_axes(serial).await?;
-            let axis = pick_axis(serial, axes.value.clone(), None)?;
+            let axis = pick_axis(serial, axes.value, None)?;
             let points = store.history(serial, &axis, term, from_us, to_us).await?;
-            AxisHistory::of(serial, axes, Some(&axis), points)
+            Ok(AxisHistory::of(axis, axes.generation, points))
         }
     }
 }
@@ -223,10 +213,9 @@ pub async fn forecast_document(
                 store.history(serial, asked, q.term, None, None),
                 store.forecast_report(serial, asked, q.term, q.model)
             );
-            (
-                AxisHistory::of(serial, axes?, Some(asked), points?)?,
-                stored,
-            )
+            let axes = axes?;
+            let axis = pick_axis(serial, axes.value, Some(asked))?;
+            (AxisHistory::of(axis, axes.generation, points?), stored)
         }
         (axis, precomputed) => {
             let history = axis_history(store, serial, axis, q.term, None, None).await?;
