@@ -140,7 +140,7 @@ impl Store {
     ) -> Result<Result<(i64, Vec<i64>), QueueFull>, StoreError> {
         let now = now_us();
         // A write transaction: the count must see every other writer's jobs.
-        let mut tx = self.begin_write().await?;
+        let (_turn, mut tx) = self.begin_write().await?;
         let depth = queue_depth_in(&mut tx).await?;
         let adding = jobs.len() as i64;
         if depth + adding > max_queue {

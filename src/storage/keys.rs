@@ -47,7 +47,7 @@ impl Store {
         label: Option<&str>,
     ) -> Result<(KeyRecord, ApiKey), StoreError> {
         let now = now_us();
-        let mut tx = self.begin_write().await?;
+        let (_turn, mut tx) = self.begin_write().await?;
         // The id is part of the key, so the row comes first, with a digest
         // that no key has, and gets the real one in the same transaction.
         let id: i64 = sqlx::query_scalar(

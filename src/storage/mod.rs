@@ -126,7 +126,17 @@ pub struct Store {
     /// Concurrent reads of one generation, key, gyro's axes or history
     /// share a query (each still sees every commit before it arrived).
     shared: Arc<SharedReads>,
+    /// Held for the whole of a [`Store::begin_write`] transaction. Writers
+    /// of one process queue here rather than in the database's lock, each
+    /// holding a pooled connection: a burst of uploads then needs one
+    /// connection, not one each (on PostgreSQL, a server process forked for
+    /// every extra one), and leaves the rest of the pool to other writes.
+    write_gate: Arc<tokio::sync::Mutex<()>>,
 }
+
+/// A process's turn to run a [`Store::begin_write`] transaction: keep it
+/// until the transaction has committed or rolled back.
+type WriteTurn = tokio::sync::OwnedMutexGuard<()>;
 
 #[derive(Default)]
 struct SharedReads {
@@ -174,6 +184,7 @@ impl Store {
             read_only: opened.read_only,
             generations: Arc::default(),
             shared: Arc::default(),
+            write_gate: Arc::default(),
         })
     }
 
@@ -185,19 +196,22 @@ impl Store {
     /// A transaction that writes after it reads (a dedupe check, a queue
     /// count) and so must not interleave with another such writer:
     /// SQLite's `BEGIN IMMEDIATE`, or PostgreSQL's transaction-scoped
-    /// advisory lock.
-    async fn begin_write(&self) -> Result<Transaction<'static, Any>, StoreError> {
-        match self.backend {
-            Backend::Sqlite => Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?),
+    /// advisory lock. Writers of this process take their turn first
+    /// ([`Store::write_gate`]).
+    async fn begin_write(&self) -> Result<(WriteTurn, Transaction<'static, Any>), StoreError> {
+        let turn = self.write_gate.clone().lock_owned().await;
+        let tx = match self.backend {
+            Backend::Sqlite => self.pool.begin_with("BEGIN IMMEDIATE").await?,
             Backend::Postgres => {
                 let mut tx = self.pool.begin().await?;
                 sqlx::query("SELECT pg_advisory_xact_lock($1)")
                     .bind(backend::WRITE_LOCK)
                     .execute(&mut *tx)
                     .await?;
-                Ok(tx)
+                tx
             }
-        }
+        };
+        Ok((turn, tx))
     }
 
     /// The data generation: it changes whenever any runs or frames change.

@@ -104,7 +104,7 @@ impl Store {
         // transaction that reads, then writes, fails at once with SQLITE_BUSY
         // in WAL mode when another connection writes meanwhile (concurrent
         // uploads answered 500). Taking the write lock first waits instead.
-        let mut tx = self.begin_write().await?;
+        let (_turn, mut tx) = self.begin_write().await?;
         let depth = queue_depth_in(&mut tx).await?;
         let mut adding = 0i64;
         // Created with the first new run, so a batch is never empty.
