@@ -20,7 +20,8 @@
 //!   per-frame coefficients and cached forecasts in SQLite;
 //! - [`worker`] claims jobs, runs analyses on a rayon pool and writes
 //!   results; [`http`] serves the v1 JSON API; [`server`] starts and stops
-//!   them; [`metrics`] counts what `/metrics` reports;
+//!   them; [`metrics`] counts what `/metrics` reports; [`thread_priority`]
+//!   puts analyses and upload parsing behind the HTTP handlers;
 //! - [`cli`] is the `gyrocast` command line.
 //!
 //! [`chart`] renders the Allan, per-frame and forecast charts as SVG
@@ -50,6 +51,7 @@ pub mod server;
 pub mod service;
 pub mod simulate;
 pub mod storage;
+pub mod thread_priority;
 pub mod wavelet;
 pub mod webhook;
 pub mod worker;

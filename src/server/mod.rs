@@ -252,7 +252,7 @@ impl Application {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers.max(1))
             .thread_name(|i| format!("gyrocast-analysis-{i}"))
-            .start_handler(|_| lower_thread_priority())
+            .start_handler(|_| crate::thread_priority::idle())
             .build()
             .map_err(|e| ServerError::Pool(e.to_string()))?;
         let state = AppState {
@@ -360,23 +360,6 @@ impl Application {
         }
         store.close().await;
         Ok(())
-    }
-}
-
-/// Analysis threads run under Linux's SCHED_IDLE policy: they get the
-/// CPU only when no normal thread (HTTP, SQLite, the parsers of uploads)
-/// wants it, so a GET is answered promptly while every core analyses. No
-/// privilege is needed to lower one's own priority; where it fails (or on
-/// other systems) they stay at normal priority.
-pub(crate) fn lower_thread_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: sched_setscheduler reads the param struct we pass by
-    // reference and nothing else; pid 0 is the calling thread.
-    unsafe {
-        let param = libc::sched_param { sched_priority: 0 };
-        if libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) != 0 {
-            tracing::debug!("could not lower the analysis thread's priority");
-        }
     }
 }
 

@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use tokio::sync::{Notify, watch};
 
-use super::{ServerError, lower_thread_priority, owner_name};
+use super::{ServerError, owner_name};
 use crate::metrics::Metrics;
 use crate::storage::{Backend, Store};
 use crate::worker::{self, WorkerConfig};
@@ -46,7 +46,7 @@ where
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("gyrocast-analysis-{i}"))
-        .start_handler(|_| lower_thread_priority())
+        .start_handler(|_| crate::thread_priority::idle())
         .build()
         .map_err(|e| ServerError::Pool(e.to_string()))?;
     let worker_config = WorkerConfig {

@@ -118,19 +118,30 @@ pub fn part_key(key: Option<&str>, index: usize) -> Option<String> {
     key.map(|k| format!("{k}#{index}"))
 }
 
-/// Parses the chunks of one recording as they arrive, on a blocking thread
-/// (parsing is CPU work), hashing them as they pass; then validates the
-/// whole recording and its frames. After a parse error the remaining
-/// chunks are read and dropped, so that the sender can still report a
-/// size limit, which wins.
+/// Parses the chunks of one recording as they arrive, hashing them as they
+/// pass; then validates the whole recording and its frames. After a parse
+/// error the remaining chunks are read and dropped, so that the sender can
+/// still report a size limit, which wins.
+///
+/// Parsing is bulk CPU work: each upload gets a thread of its own at
+/// [`background`](crate::thread_priority::background) priority, so that a
+/// burst of uploads yields the cores to the GETs arriving with it (a
+/// thread per upload, not a shared pool: a slow client streaming a large
+/// body must not hold up the others).
 pub async fn parse(
     rx: mpsc::Receiver<Bytes>,
     spec: UploadSpec,
     format: Format,
 ) -> Result<Parsed, ServiceError> {
-    tokio::task::spawn_blocking(move || parse_blocking(rx, &spec, format))
-        .await
-        .map_err(|_| ServiceError::TaskFailed)?
+    let (tx, done) = tokio::sync::oneshot::channel();
+    std::thread::Builder::new()
+        .name("gyrocast-ingest".into())
+        .spawn(move || {
+            crate::thread_priority::background();
+            let _ = tx.send(parse_blocking(rx, &spec, format));
+        })
+        .map_err(|_| ServiceError::TaskFailed)?;
+    done.await.map_err(|_| ServiceError::TaskFailed)?
 }
 
 fn parse_blocking(
