@@ -124,13 +124,26 @@ impl AxisHistory {
             points: points.value,
         }
     }
+
+    /// The history of the axis `asked`, from reads of the gyro's axes and
+    /// of that history made at once.
+    fn asked(
+        serial: &Serial,
+        asked: &str,
+        axes: Result<AtGeneration<Option<Vec<String>>>, StoreError>,
+        points: Result<AtGeneration<Vec<FramePoint>>, StoreError>,
+    ) -> Result<Self, ServiceError> {
+        let axes = axes?;
+        let axis = pick_axis(serial, axes.value, Some(asked))?;
+        Ok(AxisHistory::of(axis, axes.generation, points?))
+    }
 }
 
 /// The history a request is about, with its axis: the one asked for, or
-/// the gyro's first. An
-/// axis asked for is read with the gyro's axes at once (the history of
-/// an axis it lacks is empty), so that a first GET after an upload waits
-/// for one round trip to the database rather than two.
+/// the gyro's first. An axis asked for is read with the gyro's axes at
+/// once (the history of an axis it lacks is empty), so that a first GET
+/// after an upload waits for one round trip to the database rather than
+/// two.
 pub async fn axis_history(
     store: &Store,
     serial: &Serial,
@@ -145,9 +158,7 @@ pub async fn axis_history(
                 store.gyro_axes(serial),
                 store.history(serial, asked, term, from_us, to_us)
             );
-            let axes = axes?;
-            let axis = pick_axis(serial, axes.value, Some(asked))?;
-            Ok(AxisHistory::of(axis, axes.generation, points?))
+            AxisHistory::asked(serial, asked, axes, points)
         }
         None => {
             let axes = store.gyro_axes(serial).await?;
@@ -213,9 +224,7 @@ pub async fn forecast_document(
                 store.history(serial, asked, q.term, None, None),
                 store.forecast_report(serial, asked, q.term, q.model)
             );
-            let axes = axes?;
-            let axis = pick_axis(serial, axes.value, Some(asked))?;
-            (AxisHistory::of(axis, axes.generation, points?), stored)
+            (AxisHistory::asked(serial, asked, axes, points)?, stored)
         }
         (axis, precomputed) => {
             let history = axis_history(store, serial, axis, q.term, None, None).await?;
