@@ -307,8 +307,13 @@ paths:
         - $ref: '#/components/parameters/Serial'
         - name: sample_rate_hz
           in: query
-          required: true
-          description: Sample rate, Hz (positive, finite).
+          description: |
+            Sample rate, Hz (positive, finite). Required for binary bodies.
+            A CSV with a time column may leave it out: the rate is then
+            measured from the column (the mean step of a record without
+            gaps, else the median step, to 9 significant digits) and
+            `timing.rate_source` says `time_column`. When given with a time
+            column, the two must agree within 1 %.
           schema:
             type: number
             exclusiveMinimum: 0
@@ -355,6 +360,32 @@ paths:
             not:
               const: 0
             default: 1
+        - name: time_column
+          in: query
+          description: |
+            The CSV column that holds time (CSV only). By default a column
+            named `t`, `time` or `timestamp` (any case) is time, with an
+            optional unit as a suffix or in brackets: `time_s`,
+            `timestamp_ns`, `Time (s)`, `t [ms]`; units s, ms, us, ns, min
+            and h. `%time` and `field.header.stamp` (`rostopic echo -p`)
+            are nanoseconds. A named column's unit comes from its name,
+            else seconds. A first time between 1973 and 2286 is read as a
+            Unix time and, without `started_at`, starts the run. A name not
+            in the header is 422, listing the header's columns.
+          schema:
+            type: string
+            minLength: 1
+        - name: columns
+          in: query
+          description: |
+            The CSV columns that are gyro axes, comma-separated, in the
+            order to store them, e.g. `gx,gy,gz` (CSV only). Other columns
+            are not read, so they may hold text. By default every column
+            that is not time is an axis. A name not in the header is 422,
+            listing the header's columns.
+          schema:
+            type: string
+            minLength: 1
         - name: frame_s
           in: query
           description: |
@@ -368,7 +399,7 @@ paths:
             default: 20
         - name: started_at
           in: query
-          description: RFC 3339 time the recording started, between 1970-01-01 and 2200-12-31 (default the time of the upload); frame times are counted from it.
+          description: RFC 3339 time the recording started, between 1970-01-01 and 2200-12-31 (default the first time of a CSV time column that holds Unix times, else the time of the upload); frame times are counted from it.
           schema:
             type: string
             format: date-time
@@ -2517,14 +2548,21 @@ components:
         timing:
           type: object
           description: Present when the CSV had a time column.
-          required: [measured_rate_hz, gaps]
+          required: [measured_rate_hz, rate_source, starts_at_unix_s, gaps]
           properties:
-            measured_rate_hz: {type: number, description: 'Sample rate from the median time step, Hz.'}
+            measured_rate_hz: {type: number, description: 'Sample rate from the time column, Hz: the median step when a rate was given, else the rate used (see sample_rate_hz).'}
+            rate_source:
+              type: string
+              enum: [declared, time_column]
+              description: Where the sample rate came from.
+            starts_at_unix_s:
+              type: [number, 'null']
+              description: The column's first time as a Unix time, s, when it reads as one (1973 to 2286); else null.
             gaps:
               type: array
               items:
                 type: object
                 required: [after_s, length_s]
                 properties:
-                  after_s: {type: number, description: s.}
+                  after_s: {type: number, description: 'Time of the last sample before the gap, s after the first sample.'}
                   length_s: {type: number, description: s.}

@@ -112,6 +112,70 @@ fn simulate_then_analyze_recovers_the_coefficients() {
 }
 
 #[test]
+fn a_logger_csv_gives_its_rate_from_the_time_column_and_its_axes_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("log.csv");
+    let mut text = String::from("Time (s),gx,gy,gz,temp\n");
+    for i in 0..6000 {
+        // A hash of i: noise without a period.
+        let h = (i as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        text.push_str(&format!(
+            "{:.3},{v},{},{},21.{}\n",
+            f64::from(i) * 0.01,
+            -v * 0.5,
+            v * 0.25 + 0.01,
+            i % 10
+        ));
+    }
+    std::fs::write(&file, text).unwrap();
+    let args = |extra: &[&'static str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "analyze",
+            path_str(&file),
+            "--input",
+            "rate",
+            "--unit",
+            "deg/s",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |extra: &[&'static str]| {
+        let a = args(extra);
+        json_ok(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let report = run(&["--columns", "gx,gy,gz"]);
+    let names: Vec<&str> = report["axes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["gx", "gy", "gz"]);
+    assert_eq!(report["sample_rate_hz"], 100.0);
+    assert_eq!(report["timing"]["rate_source"], "time_column");
+    assert_eq!(report["units"]["timing.measured_rate_hz"], "Hz");
+    // The same with the rate given: the same coefficients.
+    let given = run(&["--columns", "gx,gy,gz", "--rate", "100"]);
+    assert_eq!(given["timing"]["rate_source"], "declared");
+    assert_eq!(given["axes"], report["axes"]);
+    let a = args(&["--columns", "gx,gq"]);
+    fails_with(
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        "columns: there is no column \"gq\"; the header has \"Time (s)\", \"gx\"",
+    );
+    let a = args(&["--rate", "200", "--columns", "gx"]);
+    fails_with(
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        "the time column gives 100",
+    );
+}
+
+#[test]
 fn every_input_kind_and_unit_gives_the_same_curve() {
     let dir = tempfile::tempdir().unwrap();
     let mut adevs: Vec<(&str, Vec<f64>)> = Vec::new();

@@ -5,8 +5,8 @@
 //! chunking of a body never changes what it parses to.
 
 use gyrocast::recording::{
-    Format, InputKind, Parser, Recording, RecordingError, RecordingOptions, Table, Unit,
-    parse_bytes,
+    ColumnChoice, Format, InputKind, Parser, Recording, RecordingError, RecordingOptions, Table,
+    Unit, parse_bytes,
 };
 use proptest::prelude::*;
 
@@ -19,7 +19,7 @@ fn parse_chunked(
     bytes: &[u8],
     cuts: &[usize],
 ) -> Result<Table, RecordingError> {
-    let mut parser = Parser::new(format, axes, 1.0)?;
+    let mut parser = Parser::new(format, axes, 1.0, &ColumnChoice::default())?;
     let mut points: Vec<usize> = cuts
         .iter()
         .map(|c| if bytes.is_empty() { 0 } else { c % bytes.len() })
@@ -70,6 +70,8 @@ fn header_name() -> impl Strategy<Value = String> {
         Just("x'); DROP TABLE runs;--".to_string()),
         Just("\"quoted, name\"".to_string()),
         Just("time".to_string()),
+        Just("Time (s)".to_string()),
+        Just("t [fortnights]".to_string()),
         Just("gyro_x".to_string()),
         Just("\u{202e}x\u{200b}".to_string()),
     ]
@@ -118,7 +120,7 @@ proptest! {
                 }
                 // Parsed tables go on to a recording without panicking either.
                 let rec = Recording::from_table(table, &RecordingOptions {
-                    sample_rate_hz: 100.0,
+                    sample_rate_hz: Some(100.0),
                     kind: InputKind::Rate,
                     unit: Unit::DegPerS,
                     min_samples: 0,

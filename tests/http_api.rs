@@ -70,6 +70,7 @@ on_both_backends!(
     a_graceful_restart_on_the_same_database_changes_no_answer,
     concurrent_uploads_are_all_accepted,
     a_queued_job_can_be_canceled with |c: &mut gyrocast::server::ServeConfig| c.workers = 1,
+    a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes,
 );
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -96,6 +97,36 @@ async fn upload(
         "/v1/gyros/{serial}/runs",
     )
     .await
+}
+
+/// A logger's CSV: Unix times in a `Time (s)` column, three gyro axes and a
+/// temperature. Without `sample_rate_hz` or `started_at`, the time column
+/// gives both; `columns` leaves the temperature out.
+async fn a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes(app: TestApp) {
+    // 2026-01-01T00:00:00.5Z, 100 Hz, printed to the microsecond.
+    let t0 = 1_767_225_600.5;
+    let mut body = String::from("Time (s),gx,gy,gz,temp\n");
+    for i in 0..3000 {
+        // A hash of i: noise without a period.
+        let h = (i as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        body.push_str(&format!(
+            "{:.6},{v},{},{},21.{}\n",
+            t0 + f64::from(i) * 0.01,
+            -v * 0.5,
+            v * 0.25 + 0.01,
+            i % 10
+        ));
+    }
+    let query = "input=rate&unit=deg/s&frame_s=10&columns=gx,gy,gz";
+    let (status, _, created) = upload(&app, "LOGGER-1", query, body.into_bytes(), None).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{created}");
+    let run = &created["run"];
+    assert_eq!(run["sample_rate_hz"], 100.0);
+    assert_eq!(run["n_samples"], 3000);
+    assert_eq!(run["axes"], serde_json::json!(["gx", "gy", "gz"]));
+    assert_eq!(run["started_at"], "2026-01-01T00:00:00.5Z");
+    app.stop().await;
 }
 
 /// `gyrocast analyze` on the same file with the same flags.

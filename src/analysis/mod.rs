@@ -9,6 +9,7 @@ mod bands;
 mod frames;
 pub mod method;
 mod report;
+mod time_like;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -114,7 +115,7 @@ pub fn analyze(
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<AnalysisReport, AnalysisError> {
     let fs = rec.sample_rate_hz;
-    let mut warnings = Vec::new();
+    let mut warnings = time_like::warnings(rec);
     let frames = match frames(
         rec.n_samples(),
         fs,

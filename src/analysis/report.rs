@@ -13,7 +13,7 @@ use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
 /// The unit of every number in a report, printed alongside it.
-pub const UNITS: [(&str, &str); 27] = [
+pub const UNITS: [(&str, &str); 31] = [
     ("sample_rate_hz", "Hz"),
     ("duration_s", "s"),
     ("tau_s", "s"),
@@ -41,6 +41,10 @@ pub const UNITS: [(&str, &str); 27] = [
     ("gauss_markov.akaike_weight", "1"),
     ("output_filter.time_constant_s", "s"),
     ("output_filter.cutoff_hz", "Hz"),
+    ("timing.measured_rate_hz", "Hz"),
+    ("timing.starts_at_unix_s", "s (Unix time)"),
+    ("timing.gaps.after_s", "s"),
+    ("timing.gaps.length_s", "s"),
 ];
 
 /// What each of the N values a report holds is, so that an engineer knows

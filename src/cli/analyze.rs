@@ -8,15 +8,15 @@ use super::{CliError, input, print_json, progress};
 use crate::allan::TauSpec;
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
-use crate::recording::{Format, InputKind, Recording, RecordingOptions, Unit};
+use crate::recording::{ColumnChoice, Format, InputKind, Recording, RecordingOptions, Unit};
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
     /// Recording: CSV with a header row, or raw little-endian binary.
     pub file: PathBuf,
-    /// Sample rate, Hz.
+    /// Sample rate, Hz [default: measured from the CSV's time column].
     #[arg(long)]
-    pub rate: f64,
+    pub rate: Option<f64>,
     /// What each sample is: rate, increment (angle per sample) or angle (accumulated).
     #[arg(long = "input", value_parser = parse_kind)]
     pub kind: InputKind,
@@ -32,6 +32,14 @@ pub struct AnalyzeArgs {
     /// Multiplies every sample, e.g. arcsec per pulse for pulse counts.
     #[arg(long, default_value_t = 1.0)]
     pub scale: f64,
+    /// The CSV column that holds time [default: one named t, time or
+    /// timestamp, with a unit such as time_s, "Time (s)" or timestamp_ns].
+    #[arg(long)]
+    pub time_column: Option<String>,
+    /// The CSV columns that are gyro axes, e.g. gx,gy,gz [default: every
+    /// column that is not time].
+    #[arg(long)]
+    pub columns: Option<String>,
     /// Frame length of the dynamic Allan variance, s [default: 20; when not
     /// given and 20 s frames do not fit the recording, frames are skipped
     /// with a warning instead of failing].
@@ -86,18 +94,32 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         .format
         .unwrap_or_else(|| input::format_from_extension(&args.file));
     let opts = RecordingOptions {
-        sample_rate_hz: crate::recording::check_sample_rate(args.rate).map_err(|e| {
-            CliError::Flag {
+        sample_rate_hz: args
+            .rate
+            .map(crate::recording::check_sample_rate)
+            .transpose()
+            .map_err(|e| CliError::Flag {
                 flag: "rate",
                 message: e.to_string(),
-            }
-        })?,
+            })?,
         kind: args.kind,
         unit: args.unit,
         min_samples: 0,
     };
     crate::recording::units::check_unit_for_kind(args.kind, args.unit)?;
-    let table = input::read_table(&args.file, format, args.axes, args.scale)?;
+    let columns = ColumnChoice {
+        time: args.time_column.clone(),
+        axes: args
+            .columns
+            .as_deref()
+            .map(ColumnChoice::parse_axes)
+            .transpose()
+            .map_err(|message| CliError::Flag {
+                flag: "columns",
+                message,
+            })?,
+    };
+    let table = input::read_table(&args.file, format, args.axes, args.scale, &columns)?;
     let rec = Recording::from_table(table, &opts).map_err(|source| CliError::Recording {
         path: args.file.clone(),
         source,

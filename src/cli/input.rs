@@ -6,7 +6,7 @@ use std::io::Read;
 use std::path::Path;
 
 use super::CliError;
-use crate::recording::{Format, Parser, Table};
+use crate::recording::{ColumnChoice, Format, Parser, Table};
 
 const CHUNK_BYTES: usize = 1 << 20;
 
@@ -27,7 +27,13 @@ pub fn format_from_extension(path: &Path) -> Format {
 }
 
 /// Streams `path` through a parser for `format`.
-pub fn read_table(path: &Path, format: Format, axes: usize, scale: f64) -> Result<Table, CliError> {
+pub fn read_table(
+    path: &Path,
+    format: Format,
+    axes: usize,
+    scale: f64,
+    columns: &ColumnChoice,
+) -> Result<Table, CliError> {
     let io_err = |source| CliError::Io {
         path: path.to_path_buf(),
         source,
@@ -36,7 +42,7 @@ pub fn read_table(path: &Path, format: Format, axes: usize, scale: f64) -> Resul
         path: path.to_path_buf(),
         source,
     };
-    let mut parser = Parser::new(format, axes, scale)?;
+    let mut parser = Parser::new(format, axes, scale, columns).map_err(rec_err)?;
     let mut file = File::open(path).map_err(io_err)?;
     let mut buf = vec![0u8; CHUNK_BYTES];
     loop {

@@ -32,9 +32,9 @@ pub struct UploadArgs {
     /// Wait for the analysis job to finish; exit non-zero if it fails.
     #[arg(long)]
     pub wait: bool,
-    /// Sample rate, Hz.
+    /// Sample rate, Hz [default: measured from the CSV's time column].
     #[arg(long)]
-    pub rate: String,
+    pub rate: Option<String>,
     /// What each sample is: rate, increment or angle.
     #[arg(long = "input")]
     pub kind: String,
@@ -50,6 +50,12 @@ pub struct UploadArgs {
     /// Multiplies every sample.
     #[arg(long)]
     pub scale: Option<String>,
+    /// The CSV column that holds time (see `gyrocast analyze --help`).
+    #[arg(long)]
+    pub time_column: Option<String>,
+    /// The CSV columns that are gyro axes, e.g. gx,gy,gz.
+    #[arg(long)]
+    pub columns: Option<String>,
     /// Frame length of the dynamic Allan variance, s.
     #[arg(long)]
     pub frame_s: Option<String>,
@@ -75,14 +81,16 @@ impl UploadArgs {
     /// The upload's query parameters.
     fn query(&self, format: Format) -> Vec<(&'static str, String)> {
         let mut q = vec![
-            ("sample_rate_hz", self.rate.clone()),
             ("input", self.kind.clone()),
             ("unit", self.unit.clone()),
             ("format", format.to_string()),
         ];
         for (name, value) in [
+            ("sample_rate_hz", &self.rate),
             ("axes", &self.axes),
             ("scale", &self.scale),
+            ("time_column", &self.time_column),
+            ("columns", &self.columns),
             ("frame_s", &self.frame_s),
             ("label", &self.label),
         ] {

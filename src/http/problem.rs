@@ -244,6 +244,12 @@ impl From<RecordingError> for ApiError {
             RecordingError::BadSampleRate(_) => ApiError::param("sample_rate_hz", e.to_string()),
             RecordingError::BadScale(_) => ApiError::param("scale", e.to_string()),
             RecordingError::BadAxisCount { .. } => ApiError::param("axes", e.to_string()),
+            RecordingError::UnknownColumn { .. } => ApiError::BadData(format!("parameter {e}")),
+            RecordingError::ColumnsNeedCsv { .. } => ApiError::param("columns", e.to_string()),
+            RecordingError::NoSampleRate => ApiError::param(
+                "sample_rate_hz",
+                "is required (Hz) unless the CSV has a time column to measure it from",
+            ),
             other => ApiError::BadData(other.to_string()),
         }
     }

@@ -145,6 +145,7 @@ impl BinaryParser {
             names: (0..self.columns.len()).map(axis_name).collect(),
             columns: self.columns,
             time: None,
+            time_origin_s: None,
         })
     }
 }

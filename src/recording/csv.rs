@@ -1,13 +1,16 @@
 //! Streaming CSV parser for recordings.
 //!
 //! The first line that is neither blank nor a `#` comment is the header; it
-//! names the columns. A column named `t`, `time` or `timestamp` (any case)
-//! holds time in seconds and is not an axis. The delimiter is taken from the
-//! header: comma, else tab, else semicolon (a single column needs none).
-//! A file whose first line is all numbers has no header (as Stable32's and
-//! many loggers' files): its columns are the axes x, y, z, ...
+//! names the columns. Time columns are recognised by name and unit, or
+//! chosen, and the axes are every other column or the chosen ones
+//! ([`super::columns`]); columns that are neither are not read. The
+//! delimiter is taken from the header: comma, else tab, else semicolon (a
+//! single column needs none). A file whose first line is all numbers has
+//! no header (as Stable32's and many loggers' files): its columns are the
+//! axes x, y, z, ...
 
 use super::RecordingError;
+use super::columns::{ColumnChoice, Layout, layout};
 use super::signal::Table;
 
 /// Longest line accepted; a longer one is almost surely not a CSV row.
@@ -17,8 +20,6 @@ const MAX_NAME_CHARS: usize = 64;
 /// Most axis columns accepted.
 pub const MAX_COLUMNS: usize = 64;
 
-const TIME_NAMES: [&str; 3] = ["t", "time", "timestamp"];
-
 /// Push-based CSV parser: [`CsvParser::feed`] bytes as they arrive, then
 /// [`CsvParser::finish`].
 #[derive(Debug)]
@@ -27,8 +28,69 @@ pub struct CsvParser {
     line: usize,
     header: Option<Header>,
     columns: Vec<Vec<f64>>,
+    /// Seconds since the first time, which is `time_origin`.
     time: Vec<f64>,
+    time_origin: Option<TimeField>,
     scale: f64,
+    choice: ColumnChoice,
+}
+
+/// A time field split so that differences keep every digit: a Unix time
+/// in nanoseconds, or in seconds to the microsecond, has more digits than
+/// an f64 holds, and a rate measured from a short record needs them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TimeField {
+    /// The integer part, exact.
+    whole: i128,
+    /// The fraction (or, for a field in exponent form, all of it).
+    rest: f64,
+}
+
+impl TimeField {
+    fn parse(field: &str, value: f64) -> Self {
+        let plain = field.trim_matches('"');
+        let (int, frac) = plain.split_once('.').unwrap_or((plain, ""));
+        let digits = |s: &str| s.bytes().all(|b| b.is_ascii_digit());
+        let unsigned = int.strip_prefix(['-', '+']).unwrap_or(int);
+        if !digits(unsigned) || !digits(frac) || unsigned.len() > 30 || int.len() + frac.len() == 0
+        {
+            return TimeField {
+                whole: 0,
+                rest: value,
+            };
+        }
+        let negative = int.starts_with('-');
+        let whole = if unsigned.is_empty() {
+            0
+        } else {
+            unsigned.parse::<i128>().unwrap_or(0)
+        };
+        let fraction = if frac.is_empty() {
+            0.0
+        } else {
+            format!("0.{frac}").parse::<f64>().unwrap_or(0.0)
+        };
+        if negative {
+            TimeField {
+                whole: -whole,
+                rest: -fraction,
+            }
+        } else {
+            TimeField {
+                whole,
+                rest: fraction,
+            }
+        }
+    }
+
+    /// `self - origin`, to the precision of the difference.
+    fn since(self, origin: TimeField) -> f64 {
+        (self.whole - origin.whole) as f64 + (self.rest - origin.rest)
+    }
+
+    fn approx(self) -> f64 {
+        self.whole as f64 + self.rest
+    }
 }
 
 #[derive(Debug)]
@@ -38,7 +100,7 @@ struct Header {
     delimiter: Option<char>,
     /// Names of all columns, in file order.
     names: Vec<String>,
-    time_index: Option<usize>,
+    layout: Layout,
 }
 
 impl Default for CsvParser {
@@ -54,13 +116,20 @@ impl CsvParser {
 
     /// A parser that multiplies every axis value (not time) by `scale`.
     pub fn with_scale(scale: f64) -> Self {
+        Self::with_columns(scale, ColumnChoice::default())
+    }
+
+    /// [`CsvParser::with_scale`], reading the columns `choice` names.
+    pub fn with_columns(scale: f64, choice: ColumnChoice) -> Self {
         Self {
             pending: Vec::new(),
             line: 0,
             header: None,
             columns: Vec::new(),
             time: Vec::new(),
+            time_origin: None,
             scale,
+            choice,
         }
     }
 
@@ -99,17 +168,12 @@ impl CsvParser {
         if self.columns.first().is_none_or(|c| c.is_empty()) {
             return Err(RecordingError::Empty);
         }
-        let names = header
-            .names
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| Some(*i) != header.time_index)
-            .map(|(_, n)| n.clone())
-            .collect();
+        let seconds = header.layout.time.map_or(1.0, |(_, s)| s);
         Ok(Table {
-            names,
+            names: header.layout.axis_names,
             columns: self.columns,
-            time: header.time_index.map(|_| self.time),
+            time: header.layout.time.map(|_| self.time),
+            time_origin_s: self.time_origin.map(|o| o.approx() * seconds),
         })
     }
 
@@ -135,13 +199,12 @@ impl CsvParser {
         }
         match &self.header {
             None => {
-                let headerless = headerless_header(trimmed, self.line)?;
+                let headerless = headerless_header(trimmed, self.line, &self.choice)?;
                 let header = match headerless {
                     Some(h) => h,
-                    None => parse_header(trimmed, self.line)?,
+                    None => parse_header(trimmed, self.line, &self.choice)?,
                 };
-                let axes = header.names.len() - usize::from(header.time_index.is_some());
-                self.columns = vec![Vec::new(); axes];
+                self.columns = vec![Vec::new(); header.layout.axis_names.len()];
                 self.header = Some(header);
                 if self.header.as_ref().is_some_and(|h| h.headerless) {
                     return self.take_row(trimmed);
@@ -159,14 +222,21 @@ impl CsvParser {
         let line = self.line;
         let expected = header.names.len();
         let mut found = 0;
-        let mut axis = 0;
         for (i, field) in split(text, header.delimiter).enumerate() {
             found += 1;
             if i >= expected {
                 continue;
             }
+            let axis = header.layout.axis_of[i];
+            let time = header.layout.time.filter(|(t, _)| *t == i);
+            if axis.is_none() && time.is_none() {
+                continue;
+            }
             let value = parse_number(field, line, &header.names[i])?;
-            if Some(i) == header.time_index {
+            if let Some((_, seconds)) = time {
+                let stamp = TimeField::parse(field, value);
+                let origin = *self.time_origin.get_or_insert(stamp);
+                let value = stamp.since(origin) * seconds;
                 if let Some(&prev) = self.time.last()
                     && value <= prev
                 {
@@ -178,7 +248,7 @@ impl CsvParser {
                     });
                 }
                 self.time.push(value);
-            } else {
+            } else if let Some(axis) = axis {
                 let scaled = value * self.scale;
                 if !scaled.is_finite() {
                     return Err(RecordingError::NotFinite {
@@ -188,7 +258,6 @@ impl CsvParser {
                     });
                 }
                 self.columns[axis].push(scaled);
-                axis += 1;
             }
         }
         if found != expected {
@@ -212,7 +281,7 @@ fn split(text: &str, delimiter: Option<char>) -> impl Iterator<Item = &str> {
     text.split(delimiter).map(str::trim)
 }
 
-fn parse_header(text: &str, line: usize) -> Result<Header, RecordingError> {
+fn parse_header(text: &str, line: usize, choice: &ColumnChoice) -> Result<Header, RecordingError> {
     let delimiter = detect_delimiter(text);
     let mut names: Vec<String> = Vec::new();
     for (i, raw) in split(text, delimiter).enumerate() {
@@ -245,13 +314,8 @@ fn parse_header(text: &str, line: usize) -> Result<Header, RecordingError> {
         }
         names.push(name.to_string());
     }
-    let time_index = names
-        .iter()
-        .position(|n| TIME_NAMES.contains(&n.to_ascii_lowercase().as_str()));
-    let axes = names.len() - usize::from(time_index.is_some());
-    if axes == 0 {
-        return Err(RecordingError::NoAxisColumn { line });
-    }
+    let layout = layout(&names, choice, true, line)?;
+    let axes = layout.axis_names.len();
     if axes > MAX_COLUMNS {
         return Err(RecordingError::BadHeader {
             line,
@@ -262,7 +326,7 @@ fn parse_header(text: &str, line: usize) -> Result<Header, RecordingError> {
         headerless: false,
         delimiter,
         names,
-        time_index,
+        layout,
     })
 }
 
@@ -272,7 +336,11 @@ fn detect_delimiter(text: &str) -> Option<char> {
 
 /// The header of a file without one: `Some` when every field of the first
 /// line is a number.
-fn headerless_header(text: &str, line: usize) -> Result<Option<Header>, RecordingError> {
+fn headerless_header(
+    text: &str,
+    line: usize,
+    choice: &ColumnChoice,
+) -> Result<Option<Header>, RecordingError> {
     let delimiter = detect_delimiter(text);
     let fields: Vec<&str> = split(text, delimiter).collect();
     if !fields
@@ -290,11 +358,13 @@ fn headerless_header(text: &str, line: usize) -> Result<Option<Header>, Recordin
             ),
         });
     }
+    let names: Vec<String> = (0..fields.len()).map(super::binary::axis_name).collect();
+    let layout = layout(&names, choice, false, line)?;
     Ok(Some(Header {
         headerless: true,
         delimiter,
-        names: (0..fields.len()).map(super::binary::axis_name).collect(),
-        time_index: None,
+        names,
+        layout,
     }))
 }
 
@@ -382,6 +452,46 @@ mod tests {
             err,
             RecordingError::TimeNotIncreasing { line: 3, .. }
         ));
+    }
+
+    #[test]
+    fn chosen_columns_and_a_time_column_with_its_unit() {
+        let text = "Time (s),gx,gy,gz,temp,status\n0,1,2,3,21.5,OK\n0.01,4,5,6,21.6,OK\n";
+        let choice = ColumnChoice {
+            time: None,
+            axes: Some(vec!["gx".into(), "gy".into(), "gz".into()]),
+        };
+        let mut p = CsvParser::with_columns(1.0, choice);
+        p.feed(text.as_bytes()).unwrap();
+        let t = p.finish().unwrap();
+        assert_eq!(t.names, vec!["gx", "gy", "gz"]);
+        assert_eq!(
+            t.columns,
+            vec![vec![1.0, 4.0], vec![2.0, 5.0], vec![3.0, 6.0]]
+        );
+        assert_eq!(t.time, Some(vec![0.0, 0.01]));
+        assert_eq!(t.time_origin_s, Some(0.0));
+        // Without a choice, the text column is read as an axis and refused
+        // by name.
+        let err = parse_in_chunks(text, 16).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "line 2, column \"status\": \"OK\" is not a number"
+        );
+        // Nanosecond stamps become seconds from the first, every digit kept.
+        let t = parse_in_chunks(
+            "timestamp_ns,x\n1765000000123000001,1\n1765000000128000001,2\n",
+            8,
+        )
+        .unwrap();
+        assert_eq!(t.time, Some(vec![0.0, 0.005]));
+        assert!((t.time_origin_s.unwrap() - 1_765_000_000.123).abs() < 1e-6);
+        assert_eq!(t.names, vec!["x"]);
+        // Seconds to the microsecond, a negative start, an exponent.
+        let t = parse_in_chunks("t,x\n1765000000.000001,1\n1765000000.004001,2\n", 8).unwrap();
+        assert_eq!(t.time, Some(vec![0.0, 0.004]));
+        let t = parse_in_chunks("t,x\n-0.5,1\n0.25,2\n1e0,3\n", 8).unwrap();
+        assert_eq!(t.time, Some(vec![0.0, 0.75, 1.5]));
     }
 
     #[test]

@@ -171,7 +171,7 @@ mod tests {
         let rec = Recording::from_table(
             table,
             &RecordingOptions {
-                sample_rate_hz: 200.0,
+                sample_rate_hz: Some(200.0),
                 kind,
                 unit,
                 min_samples: 0,

@@ -9,6 +9,7 @@
 //! Every error names the line, column, row or parameter at fault.
 
 mod binary;
+mod columns;
 mod csv;
 mod encode;
 mod parser;
@@ -18,14 +19,23 @@ pub mod units;
 use thiserror::Error;
 
 pub use binary::{BinaryFormat, BinaryParser};
+pub use columns::ColumnChoice;
 pub use csv::CsvParser;
 pub use encode::{EncodeOptions, encode};
 pub use parser::{Parser, parse_bytes};
 pub use signal::{
-    Axis, Gap, MIN_SAMPLES, Recording, RecordingOptions, Signal, Table, TimingReport,
+    Axis, Gap, MIN_SAMPLES, RateSource, Recording, RecordingOptions, Signal, Table, TimingReport,
     check_sample_rate,
 };
 pub use units::{InputKind, Unit};
+
+fn quoted_list(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("{n:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
 
 /// The file layout of a recording.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -105,6 +115,18 @@ pub enum RecordingError {
     BadHeader { line: usize, message: String },
     #[error("line {line}: the header names no axis column (only a time column)")]
     NoAxisColumn { line: usize },
+    #[error(
+        "{parameter}: there is no column {name:?}; the header has {}",
+        quoted_list(available)
+    )]
+    UnknownColumn {
+        /// `columns` or `time_column`.
+        parameter: &'static str,
+        name: String,
+        available: Vec<String>,
+    },
+    #[error("columns and time_column choose CSV columns by name; a {format} body has none")]
+    ColumnsNeedCsv { format: Format },
     #[error("line {line}, column {column:?}: {text:?} is not a number")]
     NotANumber {
         line: usize,
@@ -159,4 +181,8 @@ pub enum RecordingError {
         "the time column gives {measured_hz:.6} Hz, but sample_rate_hz is {declared_hz} Hz (they differ by more than 1 %)"
     )]
     RateMismatch { declared_hz: f64, measured_hz: f64 },
+    #[error(
+        "no sample rate: give it (--rate, or sample_rate_hz in an upload), or send a CSV with a time column to measure it from"
+    )]
+    NoSampleRate,
 }

@@ -13,8 +13,12 @@ pub struct Table {
     /// Axis names, one per column of `columns`.
     pub names: Vec<String>,
     pub columns: Vec<Vec<f64>>,
-    /// The time column in seconds, if the CSV had one.
+    /// The time column in seconds since its first value, if the CSV had
+    /// one.
     pub time: Option<Vec<f64>>,
+    /// The time column's first value, s (its own origin: Unix time or
+    /// not).
+    pub time_origin_s: Option<f64>,
 }
 
 /// How the samples of a [`Recording`] are held.
@@ -55,13 +59,34 @@ pub struct Axis {
 pub struct TimingReport {
     /// Sample rate measured from the median time step, Hz.
     pub measured_rate_hz: f64,
+    /// Where the recording's sample rate came from.
+    pub rate_source: RateSource,
+    /// The first time of the column as a Unix time, s, when it reads as
+    /// one (between 1973 and 2286); `None` for a time that starts near 0.
+    pub starts_at_unix_s: Option<f64>,
     /// Places where the time step exceeds 1.5 sample periods.
     pub gaps: Vec<Gap>,
 }
 
+/// Where a recording's sample rate came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RateSource {
+    /// Given by the caller (and checked against the time column, if any).
+    Declared,
+    /// Measured from the time column: the mean step over a record without
+    /// gaps, else the median step, to 9 significant digits.
+    TimeColumn,
+}
+
+/// Unix times (s) a time column's first value may take to be read as
+/// absolute: 1973-03-03 to 2286-11-20. A relative time starts near 0, and
+/// an uptime clock stays well below 1e8 s (three years).
+const UNIX_TIME_RANGE_S: std::ops::Range<f64> = 1e8..1e10;
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Gap {
-    /// Time of the last sample before the gap, s.
+    /// Time of the last sample before the gap, s after the first sample.
     pub after_s: f64,
     /// Length of the gap, s.
     pub length_s: f64,
@@ -70,7 +95,8 @@ pub struct Gap {
 /// How to read a parsed [`Table`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RecordingOptions {
-    pub sample_rate_hz: f64,
+    /// The sample rate, Hz; `None` measures it from the time column.
+    pub sample_rate_hz: Option<f64>,
     pub kind: InputKind,
     pub unit: Unit,
     /// Fewest samples per axis accepted.
@@ -104,7 +130,7 @@ impl Recording {
     /// Converts a parsed table into the internal scale after checking the
     /// options against it.
     pub fn from_table(table: Table, opts: &RecordingOptions) -> Result<Self, RecordingError> {
-        let fs = check_sample_rate(opts.sample_rate_hz)?;
+        let declared = opts.sample_rate_hz.map(check_sample_rate).transpose()?;
         check_unit_for_kind(opts.kind, opts.unit)?;
         let n = table.columns.first().map_or(0, Vec::len);
         let min = opts.min_samples.max(MIN_SAMPLES);
@@ -115,11 +141,16 @@ impl Recording {
                 why: "",
             });
         }
-        let timing = table
-            .time
-            .as_deref()
-            .map(|t| check_timing(t, fs))
-            .transpose()?;
+        let timing = match (table.time.as_deref(), declared) {
+            (Some(t), _) => Some(check_timing(t, table.time_origin_s, declared)?),
+            (None, Some(_)) => None,
+            (None, None) => return Err(RecordingError::NoSampleRate),
+        };
+        let fs = match (declared, &timing) {
+            (Some(hz), _) => hz,
+            (None, Some(t)) => t.measured_rate_hz,
+            (None, None) => return Err(RecordingError::NoSampleRate),
+        };
         let factor = opts.unit.to_internal();
         let (signal, factor) = match opts.kind {
             InputKind::Rate => (Signal::RateDph, factor),
@@ -155,27 +186,52 @@ impl Recording {
     pub fn duration_s(&self) -> f64 {
         self.n_samples() as f64 / self.sample_rate_hz
     }
+
+    /// When the recording started, as its time column says (Unix time,
+    /// microseconds); `None` without an absolute time.
+    pub fn recorded_start_us(&self) -> Option<i64> {
+        self.timing
+            .as_ref()
+            .and_then(|t| t.starts_at_unix_s)
+            .map(|s| (s * 1e6).round() as i64)
+    }
 }
 
-fn check_timing(t: &[f64], declared_hz: f64) -> Result<TimingReport, RecordingError> {
+/// Checks a time column (s, increasing) against the declared rate, or
+/// measures the rate from it when none is declared.
+fn check_timing(
+    t: &[f64],
+    origin_s: Option<f64>,
+    declared_hz: Option<f64>,
+) -> Result<TimingReport, RecordingError> {
     let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let starts_at_unix_s = origin_s.filter(|t0| UNIX_TIME_RANGE_S.contains(t0));
     if steps.is_empty() {
+        let measured_rate_hz = declared_hz.ok_or(RecordingError::NoSampleRate)?;
         return Ok(TimingReport {
-            measured_rate_hz: declared_hz,
+            measured_rate_hz,
+            rate_source: RateSource::Declared,
+            starts_at_unix_s,
             gaps: Vec::new(),
         });
     }
     let mid = steps.len() / 2;
     let (_, median, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
-    let measured_rate_hz = 1.0 / *median;
-    if (measured_rate_hz - declared_hz).abs() > 0.01 * declared_hz {
-        return Err(RecordingError::RateMismatch {
-            declared_hz,
-            measured_hz: measured_rate_hz,
-        });
-    }
-    let period = 1.0 / declared_hz;
-    let gaps = t
+    let median_step = *median;
+    let median_rate_hz = 1.0 / median_step;
+    let (rate_source, period) = match declared_hz {
+        Some(declared_hz) => {
+            if (median_rate_hz - declared_hz).abs() > 0.01 * declared_hz {
+                return Err(RecordingError::RateMismatch {
+                    declared_hz,
+                    measured_hz: median_rate_hz,
+                });
+            }
+            (RateSource::Declared, 1.0 / declared_hz)
+        }
+        None => (RateSource::TimeColumn, median_step),
+    };
+    let gaps: Vec<Gap> = t
         .windows(2)
         .filter(|w| w[1] - w[0] > 1.5 * period)
         .map(|w| Gap {
@@ -183,10 +239,35 @@ fn check_timing(t: &[f64], declared_hz: f64) -> Result<TimingReport, RecordingEr
             length_s: w[1] - w[0] - period,
         })
         .collect();
+    let measured_rate_hz = match rate_source {
+        RateSource::Declared => median_rate_hz,
+        // Over a record without gaps the mean step is the precise one (a
+        // printed time column rounds every step; the ends carry the whole
+        // span). Nine digits keep a rate such as 100 Hz exact.
+        RateSource::TimeColumn => {
+            let span = t[t.len() - 1] - t[0];
+            let hz = if gaps.is_empty() {
+                (t.len() - 1) as f64 / span
+            } else {
+                median_rate_hz
+            };
+            round_significant(hz, 9)
+        }
+    };
     Ok(TimingReport {
         measured_rate_hz,
+        rate_source,
+        starts_at_unix_s,
         gaps,
     })
+}
+
+fn round_significant(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
 }
 
 #[cfg(test)]
@@ -197,13 +278,14 @@ mod tests {
         Table {
             names: vec!["x".into()],
             columns: vec![values],
+            time_origin_s: time.as_ref().map(|_| 0.0),
             time,
         }
     }
 
     fn opts(kind: InputKind, unit: Unit) -> RecordingOptions {
         RecordingOptions {
-            sample_rate_hz: 100.0,
+            sample_rate_hz: Some(100.0),
             kind,
             unit,
             min_samples: 0,
@@ -237,16 +319,52 @@ mod tests {
         assert_eq!(timing.gaps.len(), 1);
         assert!((timing.gaps[0].length_s - 0.05).abs() < 1e-9);
         let mut o = opts(InputKind::Rate, Unit::DegPerS);
-        o.sample_rate_hz = 200.0;
+        o.sample_rate_hz = Some(200.0);
         let err = Recording::from_table(table(vec![1.0; 20], Some(t)), &o).unwrap_err();
         assert!(matches!(err, RecordingError::RateMismatch { .. }), "{err}");
+    }
+
+    #[test]
+    fn without_a_declared_rate_the_time_column_gives_it() {
+        let mut o = opts(InputKind::Increment, Unit::Arcsec);
+        o.sample_rate_hz = None;
+        // A column printed to the microsecond at 250 Hz, from a Unix time:
+        // every step rounds, the mean over the record does not.
+        let t: Vec<f64> = (0..1000)
+            .map(|i| f64::from(i) * 0.004 + if i % 3 == 1 { 1e-6 } else { 0.0 })
+            .collect();
+        let mut tab = table(vec![0.004; 1000], Some(t));
+        tab.time_origin_s = Some(1.7e9);
+        let r = Recording::from_table(tab, &o).unwrap();
+        assert_eq!(r.sample_rate_hz, 250.0);
+        let timing = r.timing.unwrap();
+        assert_eq!(timing.rate_source, RateSource::TimeColumn);
+        assert_eq!(timing.starts_at_unix_s, Some(1.7e9));
+        // 0.004 arcsec per 4 ms sample is 1 deg/h.
+        assert!((r.axes[0].values[0] - 1.0).abs() < 1e-9);
+        // A gap: the median step, and the gap is reported.
+        let mut t: Vec<f64> = (0..100).map(|i| f64::from(i) * 0.01).collect();
+        t.iter_mut().skip(50).for_each(|v| *v += 1.0);
+        let r = Recording::from_table(table(vec![1.0; 100], Some(t)), &o).unwrap();
+        assert!(
+            (r.sample_rate_hz - 100.0).abs() < 1e-6,
+            "{}",
+            r.sample_rate_hz
+        );
+        let timing = r.timing.unwrap();
+        assert_eq!(timing.starts_at_unix_s, None);
+        assert_eq!(timing.gaps.len(), 1);
+        // No rate and no time column: the error says what to give.
+        let err = Recording::from_table(table(vec![1.0; 20], None), &o).unwrap_err();
+        assert_eq!(err, RecordingError::NoSampleRate);
+        assert!(err.to_string().contains("time column"), "{err}");
     }
 
     #[test]
     fn rejects_bad_rate_unit_and_short_input() {
         let mut o = opts(InputKind::Rate, Unit::DegPerS);
         for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
-            o.sample_rate_hz = bad;
+            o.sample_rate_hz = Some(bad);
             assert!(matches!(
                 Recording::from_table(table(vec![1.0; 20], None), &o),
                 Err(RecordingError::BadSampleRate(_))

@@ -10,7 +10,9 @@ use tokio::sync::mpsc;
 
 use crate::analysis;
 use crate::job::JobParams;
-use crate::recording::{Format, InputKind, Parser, Recording, RecordingOptions, Unit};
+use crate::recording::{
+    ColumnChoice, Format, InputKind, Parser, Recording, RecordingOptions, Unit,
+};
 use crate::serial::Serial;
 use crate::storage::{NewRun, Store, UploadOutcome, encode_samples};
 
@@ -19,15 +21,20 @@ use super::{QueueLimits, ServiceError};
 /// Everything an upload says about its recording, validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UploadSpec {
-    pub sample_rate_hz: f64,
+    /// `None`: measured from the CSV's time column.
+    pub sample_rate_hz: Option<f64>,
     pub kind: InputKind,
     pub unit: Unit,
     /// The body's layout when the client named it.
     pub format: Option<Format>,
     pub axes: usize,
     pub scale: f64,
+    /// The CSV columns read as time and axes.
+    pub columns: ColumnChoice,
     pub frame_s: f64,
-    pub started_us: i64,
+    /// The run's start as the caller gave it; `None` takes it from an
+    /// absolute time column, else the time of the upload.
+    pub started_us: Option<i64>,
     pub label: Option<String>,
     /// LIMS webhook: where the job's result is POSTed when it ends.
     pub callback_url: Option<String>,
@@ -42,10 +49,21 @@ impl UploadSpec {
     /// The canonical text of the parameters that change what is stored,
     /// hashed together with the body for deduplication.
     fn canonical(&self, format: Format) -> String {
-        format!(
-            "sample_rate_hz={};input={};unit={};format={};axes={};scale={};frame_s={}",
-            self.sample_rate_hz, self.kind, self.unit, format, self.axes, self.scale, self.frame_s
-        )
+        let rate = self
+            .sample_rate_hz
+            .map_or_else(|| "time column".to_string(), |hz| hz.to_string());
+        let mut text = format!(
+            "sample_rate_hz={rate};input={};unit={};format={format};axes={};scale={};frame_s={}",
+            self.kind, self.unit, self.axes, self.scale, self.frame_s
+        );
+        // Only when chosen, so that the hashes of earlier uploads hold.
+        if let Some(t) = &self.columns.time {
+            text.push_str(&format!(";time_column={t:?}"));
+        }
+        if let Some(axes) = &self.columns.axes {
+            text.push_str(&format!(";columns={axes:?}"));
+        }
+        text
     }
 }
 
@@ -74,7 +92,7 @@ impl Parsed {
             sha256: self.sha256,
             idempotency_key,
             label: spec.label.clone(),
-            sample_rate_hz: spec.sample_rate_hz,
+            sample_rate_hz: self.rec.sample_rate_hz,
             n_samples: self.rec.n_samples() as i64,
             axes: self.rec.axes.iter().map(|a| a.name.clone()).collect(),
             input_kind: spec.kind,
@@ -90,25 +108,33 @@ impl Parsed {
     }
 }
 
-/// The parts of a batch follow each other in time: part k starts where
-/// part k-1 ended, from the batch's start, so their frames never share
-/// times.
+/// When uploaded recordings started. A `started_at` the caller gave wins:
+/// the parts of a batch then follow each other from it, part k starting
+/// where part k-1 ended, so their frames never share times. Without one,
+/// a recording whose time column holds absolute times starts at its first
+/// time, and any other follows the one before (the first at the upload).
 #[derive(Debug, Clone, Copy)]
 pub struct PartClock {
     next_us: i64,
+    given: bool,
 }
 
 impl PartClock {
-    pub fn starting_at(started_us: i64) -> Self {
+    /// `started_us` as the caller gave it; `now_us` is the upload's time.
+    pub fn new(started_us: Option<i64>, now_us: i64) -> Self {
         PartClock {
-            next_us: started_us,
+            next_us: started_us.unwrap_or(now_us),
+            given: started_us.is_some(),
         }
     }
 
-    /// The start of the next part, which lasts `rec`'s duration.
+    /// The start of the next recording, which lasts `rec`'s duration.
     pub fn place(&mut self, rec: &Recording) -> i64 {
-        let start = self.next_us;
-        self.next_us += (rec.duration_s() * 1e6).round() as i64;
+        let start = match rec.recorded_start_us() {
+            Some(t) if !self.given => t,
+            _ => self.next_us,
+        };
+        self.next_us = start + (rec.duration_s() * 1e6).round() as i64;
         start
     }
 }
@@ -149,7 +175,7 @@ fn parse_blocking(
     spec: &UploadSpec,
     format: Format,
 ) -> Result<Parsed, ServiceError> {
-    let mut parser = Parser::new(format, spec.axes, spec.scale)?;
+    let mut parser = Parser::new(format, spec.axes, spec.scale, &spec.columns)?;
     let mut hasher = Sha256::new();
     let mut bytes = 0u64;
     let mut failed = None;
@@ -230,14 +256,15 @@ mod tests {
 
     fn spec() -> UploadSpec {
         UploadSpec {
-            sample_rate_hz: 100.0,
+            sample_rate_hz: Some(100.0),
             kind: InputKind::Rate,
             unit: Unit::DegPerH,
             format: None,
             axes: 1,
             scale: 1.0,
+            columns: ColumnChoice::default(),
             frame_s: 1.0,
-            started_us: 0,
+            started_us: Some(0),
             label: None,
             callback_url: None,
         }
@@ -279,6 +306,62 @@ mod tests {
     }
 
     #[tokio::test]
+    async fn chosen_columns_are_the_axes_and_change_the_hash() {
+        let mut body = String::from("Time (s),gx,temp,gy\n");
+        for i in 0..300 {
+            body.push_str(&format!("{},{},21.5,{}\n", i as f64 * 0.01, i % 5, i % 3));
+        }
+        let all = parse_text(&spec(), &[&body]).await.unwrap();
+        let names =
+            |p: &Parsed| -> Vec<String> { p.rec.axes.iter().map(|a| a.name.clone()).collect() };
+        assert_eq!(names(&all), ["gx", "temp", "gy"]);
+        let chosen = UploadSpec {
+            columns: ColumnChoice {
+                time: None,
+                axes: Some(vec!["gy".into(), "gx".into()]),
+            },
+            ..spec()
+        };
+        let picked = parse_text(&chosen, &[&body]).await.unwrap();
+        assert_eq!(names(&picked), ["gy", "gx"]);
+        assert_eq!(picked.rec.axes[1].values, all.rec.axes[0].values);
+        assert_ne!(picked.sha256, all.sha256);
+        let timing = picked.rec.timing.as_ref().unwrap();
+        assert!((timing.measured_rate_hz - 100.0).abs() < 1e-6);
+    }
+
+    #[tokio::test]
+    async fn a_time_column_gives_the_rate_and_an_absolute_start() {
+        // 200 Hz, Unix times in nanoseconds as rostopic writes them.
+        let t0_ns: i64 = 1_765_000_000_123_000_000;
+        let mut body = String::from("%time,gx\n");
+        for i in 0..400 {
+            body.push_str(&format!("{},{}\n", t0_ns + i * 5_000_000, i % 4));
+        }
+        let spec = UploadSpec {
+            sample_rate_hz: None,
+            started_us: None,
+            ..spec()
+        };
+        let parsed = parse_text(&spec, &[&body]).await.unwrap();
+        assert_eq!(parsed.rec.sample_rate_hz, 200.0);
+        let t0_us = t0_ns / 1000;
+        // f64 holds the nanoseconds to 256 ns.
+        let start = PartClock::new(None, 0).place(&parsed.rec);
+        assert!((start - t0_us).abs() <= 1, "{start} vs {t0_us}");
+        // A started_at the caller gives wins; the next part follows on.
+        let mut clock = PartClock::new(Some(5), 0);
+        assert_eq!(clock.place(&parsed.rec), 5);
+        assert_eq!(clock.place(&parsed.rec), 5 + 2_000_000);
+        // Declared rates still have to agree with the column.
+        let wrong = UploadSpec {
+            sample_rate_hz: Some(100.0),
+            ..spec
+        };
+        assert!(parse_text(&wrong, &[&body]).await.is_err());
+    }
+
+    #[tokio::test]
     async fn empty_short_and_bad_bodies_are_refused() {
         assert!(matches!(
             parse_text(&spec(), &[]).await,
@@ -307,7 +390,7 @@ mod tests {
             }],
             timing: None,
         };
-        let mut clock = PartClock::starting_at(1_000);
+        let mut clock = PartClock::new(Some(1_000), 0);
         assert_eq!(clock.place(&rec(200)), 1_000);
         assert_eq!(clock.place(&rec(50)), 2_001_000);
         assert_eq!(clock.place(&rec(10)), 2_501_000);

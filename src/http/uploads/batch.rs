@@ -19,7 +19,7 @@ use super::stream::parse_stream;
 use crate::recording::Format;
 use crate::serial::Serial;
 use crate::service::ingest::{self, PartClock, UploadSpec};
-use crate::storage::{NewRun, UploadOutcome};
+use crate::storage::{NewRun, UploadOutcome, now_us};
 
 pub async fn upload_batch(
     state: AppState,
@@ -32,7 +32,7 @@ pub async fn upload_batch(
     let mut runs: Vec<NewRun> = Vec::new();
     let mut total = 0u64;
     let mut index = 0usize;
-    let mut clock = PartClock::starting_at(spec.started_us);
+    let mut clock = PartClock::new(spec.started_us, now_us());
     loop {
         let field = multipart
             .next_field()

@@ -21,8 +21,8 @@ use super::callback_guard;
 use super::problem::ApiError;
 use super::state::AppState;
 use super::views;
-use crate::service::ingest;
-use crate::storage::UploadOutcome;
+use crate::service::ingest::{self, PartClock};
+use crate::storage::{UploadOutcome, now_us};
 use spec::{Prepared, format_for, prepare};
 
 pub async fn upload(
@@ -91,7 +91,8 @@ pub async fn upload(
     let mut body = req.into_body();
     let mut seen = 0u64;
     let parsed = stream::parse_stream(&mut body, &spec, format, &mut seen, limit).await?;
-    let new_run = parsed.into_new_run(&serial, &spec, format, spec.started_us, idempotency_key);
+    let start = PartClock::new(spec.started_us, now_us()).place(&parsed.rec);
+    let new_run = parsed.into_new_run(&serial, &spec, format, start, idempotency_key);
     let outcome = ingest::store_run(
         &state.store,
         &new_run,

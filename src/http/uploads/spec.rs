@@ -9,10 +9,9 @@ use super::super::params::Query;
 use super::super::problem::ApiError;
 use super::super::query::EndpointQuery;
 use crate::analysis;
-use crate::recording::{Format, InputKind, Unit};
+use crate::recording::{ColumnChoice, Format, InputKind, RecordingError, Unit};
 use crate::serial::Serial;
 use crate::service::ingest::UploadSpec;
-use crate::storage::now_us;
 
 const MAX_LABEL_CHARS: usize = 200;
 
@@ -24,6 +23,8 @@ impl EndpointQuery for UploadSpec {
         "format",
         "axes",
         "scale",
+        "time_column",
+        "columns",
         "frame_s",
         "started_at",
         "label",
@@ -31,9 +32,8 @@ impl EndpointQuery for UploadSpec {
     ];
 
     fn read(q: &Query) -> Result<Self, ApiError> {
-        let sample_rate_hz = q
-            .positive("sample_rate_hz")?
-            .ok_or_else(|| ApiError::param("sample_rate_hz", "is required (Hz)"))?;
+        // Without it, the CSV's time column gives the rate.
+        let sample_rate_hz = q.positive("sample_rate_hz")?;
         let kind: InputKind = q.required("input")?.parse()?;
         let unit: Unit = q.required("unit")?.parse()?;
         crate::recording::units::check_unit_for_kind(kind, unit)?;
@@ -43,8 +43,17 @@ impl EndpointQuery for UploadSpec {
         if scale == 0.0 {
             return Err(ApiError::param("scale", "must not be zero"));
         }
+        let columns = ColumnChoice {
+            time: q.text("time_column").map(str::to_string),
+            axes: q
+                .text("columns")
+                .map(|list| {
+                    ColumnChoice::parse_axes(list).map_err(|e| ApiError::param("columns", e))
+                })
+                .transpose()?,
+        };
         let frame_s = q.positive("frame_s")?.unwrap_or(analysis::DEFAULT_FRAME_S);
-        let started_us = q.time_us("started_at")?.unwrap_or_else(now_us);
+        let started_us = q.time_us("started_at")?;
         let label = q.text("label").map(str::to_string);
         if let Some(l) = &label
             && (l.chars().count() > MAX_LABEL_CHARS
@@ -74,6 +83,7 @@ impl EndpointQuery for UploadSpec {
             format,
             axes,
             scale,
+            columns,
             frame_s,
             started_us,
             label,
@@ -81,8 +91,26 @@ impl EndpointQuery for UploadSpec {
     }
 }
 
-/// The format of a body (or a batch part), reconciled with its content type.
+/// The format of a body (or a batch part), reconciled with its content
+/// type, and what a binary body cannot do without (a rate, since it has no
+/// time column) or with (column names).
 pub fn format_for(spec: &UploadSpec, content_type: &str) -> Result<Format, ApiError> {
+    let format = reconciled(spec, content_type)?;
+    if format != Format::Csv {
+        if spec.sample_rate_hz.is_none() {
+            return Err(ApiError::param(
+                "sample_rate_hz",
+                format!("is required (Hz) for a {format} body, which has no time column"),
+            ));
+        }
+        if !spec.columns.is_default() {
+            return Err(RecordingError::ColumnsNeedCsv { format }.into());
+        }
+    }
+    Ok(format)
+}
+
+fn reconciled(spec: &UploadSpec, content_type: &str) -> Result<Format, ApiError> {
     match (content_type, spec.format) {
         ("text/csv", None | Some(Format::Csv)) => Ok(Format::Csv),
         ("text/csv", Some(other)) => Err(ApiError::BadData(format!(
