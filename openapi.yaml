@@ -1157,6 +1157,57 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /v1/runs/{id}/allan.csv:
+    get:
+      tags: [runs]
+      operationId: runAllanTable
+      summary: Allan table of a run, as CSV
+      description: |
+        The whole-run overlapping Allan deviation of every axis (or of
+        `axis`) as Stable32 shows it, one row per tau: the same table as
+        `gyrocast analyze --curve-csv FILE`.
+      parameters:
+        - $ref: '#/components/parameters/RunId'
+        - name: axis
+          in: query
+          description: Axis (default every axis).
+          schema: {type: string, minLength: 1}
+      responses:
+        '200':
+          description: The table.
+          content:
+            text/csv:
+              schema:
+                type: string
+                description: |
+                  RFC 4180 CSV, CRLF line ends: a header row
+                  `axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h`
+                  (tau in s, averaging factor m, number of terms n, noise
+                  type alpha of the band, its EDF, the deviation and its
+                  68.3 % bounds in deg/h), then one row per tau and axis.
+                  Numbers are written with shortest round-trip precision.
+          headers:
+            Content-Disposition:
+              description: '`attachment; filename="run-<id>-allan.csv"`.'
+              schema: {type: string}
+            Vary:
+              description: Always `accept`.
+              schema: {type: string}
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
   /v1/runs/{id}/allan.svg:
     get:
       tags: [charts]

@@ -159,6 +159,27 @@ fn a_logger_csv_gives_its_rate_from_the_time_column_and_its_axes_by_name() {
     assert_eq!(report["sample_rate_hz"], 100.0);
     assert_eq!(report["timing"]["rate_source"], "time_column");
     assert_eq!(report["units"]["timing.measured_rate_hz"], "Hz");
+    // The Allan table of every axis, one row per tau, as in the JSON.
+    let table_path = dir.path().join("allan.csv");
+    let a = args(&["--columns", "gx,gy,gz", "--curve-csv"]);
+    let mut a: Vec<&str> = a.iter().map(String::as_str).collect();
+    a.push(path_str(&table_path));
+    let with_table = json_ok(&a);
+    let table = std::fs::read_to_string(&table_path).unwrap();
+    let rows: Vec<&str> = table.split("\r\n").filter(|l| !l.is_empty()).collect();
+    assert_eq!(
+        rows[0],
+        "axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h"
+    );
+    let taus = with_table["axes"][0]["allan"]["tau_s"].as_array().unwrap();
+    assert_eq!(rows.len(), 1 + 3 * taus.len());
+    let first: Vec<&str> = rows[1].split(',').collect();
+    assert_eq!(first[0], "gx");
+    assert_eq!(first[1].parse::<f64>().unwrap(), taus[0].as_f64().unwrap());
+    assert_eq!(
+        first[6].parse::<f64>().unwrap(),
+        with_table["axes"][0]["allan"]["adev"][0].as_f64().unwrap()
+    );
     // The same with the rate given: the same coefficients.
     let given = run(&["--columns", "gx,gy,gz", "--rate", "100"]);
     assert_eq!(given["timing"]["rate_source"], "declared");

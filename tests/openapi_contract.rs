@@ -415,6 +415,50 @@ async fn every_route_answers_as_documented() {
         .await;
     expect(&analysis, 200, "analysis");
     assert_eq!(analysis.body["axes"].as_array().unwrap().len(), 2);
+    // The Allan table of one axis: a row per tau of its stored curve,
+    // each tau and deviation exactly as in the JSON.
+    let table = c
+        .get(
+            "/v1/runs/{id}/allan.csv",
+            &format!("/v1/runs/{run_id}/allan.csv?axis=y"),
+        )
+        .await;
+    expect(&table, 200, "allan.csv");
+    let text = table.body.as_str().unwrap();
+    let mut lines = text.split("\r\n").filter(|l| !l.is_empty());
+    assert_eq!(
+        lines.next(),
+        Some("axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h")
+    );
+    let curve = &analysis.body["axes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["name"] == "y")
+        .unwrap()["allan"];
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), curve["tau_s"].as_array().unwrap().len());
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], "y");
+        assert_eq!(
+            r[1].parse::<f64>().unwrap(),
+            curve["tau_s"][i].as_f64().unwrap()
+        );
+        assert_eq!(r[2], curve["m"][i].to_string());
+        assert_eq!(
+            r[6].parse::<f64>().unwrap(),
+            curve["adev"][i].as_f64().unwrap()
+        );
+    }
+    expect(
+        &c.get(
+            "/v1/runs/{id}/allan.csv",
+            &format!("/v1/runs/{run_id}/allan.csv?axis=nope"),
+        )
+        .await,
+        404,
+        "allan.csv of an unknown axis",
+    );
     // ---- charts and the dashboard
     let svg = |a: &Answer, what: &str| {
         expect(a, 200, what);

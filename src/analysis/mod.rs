@@ -26,8 +26,8 @@ pub use frames::{
     TooManyFrames, frames, layout,
 };
 pub use report::{
-    AnalysisReport, AxisReport, FrameReport, InputSummary, StoredAxis, StoredCoefficients,
-    StoredCurve, StoredFrame, StoredReport, UNITS,
+    AnalysisReport, AxisChoiceError, AxisReport, FrameReport, InputSummary, StoredAxis,
+    StoredCoefficients, StoredCurve, StoredFrame, StoredReport, UNITS,
 };
 
 /// Parameters of one analysis.

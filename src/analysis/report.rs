@@ -259,6 +259,14 @@ pub struct StoredFit {
 pub struct StoredCurve {
     #[serde(deserialize_with = "numbers")]
     pub tau_s: Vec<f64>,
+    #[serde(default)]
+    pub m: Vec<usize>,
+    #[serde(default)]
+    pub n_terms: Vec<usize>,
+    #[serde(default)]
+    pub alpha: Vec<i32>,
+    #[serde(default, deserialize_with = "numbers")]
+    pub edf: Vec<f64>,
     #[serde(deserialize_with = "numbers")]
     pub adev: Vec<f64>,
     #[serde(deserialize_with = "numbers")]
@@ -327,6 +335,41 @@ impl StoredReport {
     pub fn from_json(text: &str) -> Result<Self, serde_json::Error> {
         serde_json::from_str(text)
     }
+
+    /// The axis named `axis`, or all of them.
+    pub fn axes_named(&self, axis: Option<&str>) -> Result<Vec<&StoredAxis>, AxisChoiceError> {
+        if self.axes.is_empty() {
+            return Err(AxisChoiceError::NoAxes);
+        }
+        match axis {
+            None => Ok(self.axes.iter().collect()),
+            Some(name) => self
+                .axes
+                .iter()
+                .find(|a| a.name == name)
+                .map(|a| vec![a])
+                .ok_or_else(|| AxisChoiceError::UnknownAxis {
+                    axis: name.to_string(),
+                    available: self
+                        .axes
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                }),
+        }
+    }
+}
+
+/// Why no axis of a stored analysis matches the one asked for.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AxisChoiceError {
+    /// The analysis has no axis of that name.
+    #[error("no axis {axis:?} in the analysis (axes: {available})")]
+    UnknownAxis { axis: String, available: String },
+    /// The analysis has no axes at all.
+    #[error("the analysis has no axes")]
+    NoAxes,
 }
 
 fn nan() -> f64 {

@@ -5,46 +5,11 @@
 
 use super::allan::AllanChart;
 use super::series::{SeriesChart, SeriesLine};
-use crate::analysis::{StoredAxis, StoredReport};
+use crate::analysis::{AxisChoiceError, StoredReport};
 use crate::fit::Term;
 
 /// Why chart inputs could not be read from an analysis.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum StoredChartError {
-    /// The analysis has no axis of that name.
-    #[error("no axis {axis:?} in the analysis (axes: {available})")]
-    UnknownAxis { axis: String, available: String },
-    /// The analysis has no axes at all.
-    #[error("the analysis has no axes")]
-    NoAxes,
-}
-
-/// The axes named `axis`, or all of them.
-fn select<'a>(
-    report: &'a StoredReport,
-    axis: Option<&str>,
-) -> Result<Vec<&'a StoredAxis>, StoredChartError> {
-    if report.axes.is_empty() {
-        return Err(StoredChartError::NoAxes);
-    }
-    match axis {
-        None => Ok(report.axes.iter().collect()),
-        Some(name) => report
-            .axes
-            .iter()
-            .find(|a| a.name == name)
-            .map(|a| vec![a])
-            .ok_or_else(|| StoredChartError::UnknownAxis {
-                axis: name.to_string(),
-                available: report
-                    .axes
-                    .iter()
-                    .map(|a| a.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            }),
-    }
-}
+pub type StoredChartError = AxisChoiceError;
 
 /// The whole-run Allan chart of `axis` (the first axis if `None`) of an
 /// analysis.
@@ -53,7 +18,7 @@ pub fn allan_of_report(
     axis: Option<&str>,
     title: &str,
 ) -> Result<AllanChart, StoredChartError> {
-    let a = select(report, axis)?[0];
+    let a = report.axes_named(axis)?[0];
     Ok(AllanChart {
         title: title.to_string(),
         tau_s: a.allan.tau_s.clone(),
@@ -74,7 +39,7 @@ pub fn frames_of_report(
     title: &str,
 ) -> Result<SeriesChart, StoredChartError> {
     let mut chart = SeriesChart::for_term(title, term);
-    for a in select(report, axis)? {
+    for a in report.axes_named(axis)? {
         chart.lines.push(SeriesLine {
             name: a.name.clone(),
             x: a.frames.iter().map(|f| f.centre_s).collect(),

@@ -1,13 +1,15 @@
 //! `gyrocast analyze`: the whole-run and per-frame analysis of one file.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::{CliError, input, print_json, progress};
+use super::{CliError, input, print_json, progress, summary};
 use crate::allan::TauSpec;
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
+use crate::export::csv;
 use crate::recording::{ColumnChoice, Format, InputKind, Recording, RecordingOptions, Unit};
 
 #[derive(Debug, Args)]
@@ -62,6 +64,14 @@ pub struct AnalyzeArgs {
     /// The axis charted by --plot [default: the first].
     #[arg(long, requires = "plot")]
     pub plot_axis: Option<String>,
+    /// Also write the whole-run Allan table of every axis (tau, m, n,
+    /// alpha, edf, adev and its 68.3 % bounds) to this CSV file.
+    #[arg(long)]
+    pub curve_csv: Option<PathBuf>,
+    /// Print the full report as JSON, also on a terminal (a pipe always
+    /// gets JSON; a terminal otherwise gets a short table).
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn parse_noise_types(s: &str) -> Result<NoiseTypes, String> {
@@ -139,7 +149,29 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
     if let Some(out) = &args.plot {
         write_plot(out, args.plot_axis.as_deref(), &args.file, &report)?;
     }
-    print_json(&report)
+    if let Some(out) = &args.curve_csv {
+        let tables: Vec<csv::AllanTable> = report
+            .axes
+            .iter()
+            .map(|a| csv::AllanTable::of_curve(&a.name, &a.allan))
+            .collect();
+        write_file(out, csv::allan_csv(&tables))?;
+    }
+    if args.json || !std::io::stdout().is_terminal() {
+        return print_json(&report);
+    }
+    print!(
+        "{}",
+        summary::summary(&args.file.display().to_string(), &report)
+    );
+    Ok(())
+}
+
+fn write_file(out: &Path, text: String) -> Result<(), CliError> {
+    std::fs::write(out, text).map_err(|source| CliError::Io {
+        path: out.to_path_buf(),
+        source,
+    })
 }
 
 /// Writes the Allan chart of the named axis (or the first) to `out`.
@@ -172,8 +204,5 @@ fn write_plot(
         .unwrap_or_default();
     let title = format!("{name}: axis {}, whole run", chosen.name);
     let svg = chart::AllanChart::from_axis(title, chosen).render(chart::Size::DEFAULT);
-    std::fs::write(out, svg).map_err(|source| CliError::Io {
-        path: out.to_path_buf(),
-        source,
-    })
+    write_file(out, svg)
 }

@@ -12,6 +12,7 @@ mod migrate_db;
 mod progress;
 mod serve;
 mod simulate;
+mod summary;
 mod upload;
 mod webhook_secret;
 mod worker;

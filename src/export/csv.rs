@@ -249,6 +249,88 @@ pub fn analysis_csv(report: &StoredReport, time_of: impl Fn(f64) -> String) -> S
     w.finish()
 }
 
+/// One axis's Allan curve as a table: every column of one length, one row
+/// per tau.
+#[derive(Debug, Clone, Copy)]
+pub struct AllanTable<'a> {
+    pub axis: &'a str,
+    pub tau_s: &'a [f64],
+    pub m: &'a [usize],
+    pub n_terms: &'a [usize],
+    pub alpha: &'a [i32],
+    pub edf: &'a [f64],
+    pub adev: &'a [f64],
+    pub adev_lo: &'a [f64],
+    pub adev_hi: &'a [f64],
+}
+
+/// The Allan tables of `axes`, as Stable32 shows one (tau, averaging
+/// factor, number of terms, noise type alpha, EDF, and the deviation
+/// between its 68.3 % bounds), one row per tau and axis:
+/// `axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h`.
+pub fn allan_csv(axes: &[AllanTable]) -> String {
+    let mut w = CsvWriter::new();
+    w.row(&[
+        "axis",
+        "tau_s",
+        "m",
+        "n",
+        "alpha",
+        "edf",
+        "adev_deg_h",
+        "adev_lo_deg_h",
+        "adev_hi_deg_h",
+    ]);
+    for t in axes {
+        for i in 0..t.tau_s.len() {
+            let int = |v: &[usize]| v.get(i).map(|&x| x as i64);
+            w.text(t.axis)
+                .number(t.tau_s[i])
+                .opt_integer(int(t.m))
+                .opt_integer(int(t.n_terms))
+                .opt_integer(t.alpha.get(i).map(|&a| i64::from(a)))
+                .opt_number(t.edf.get(i).copied())
+                .opt_number(t.adev.get(i).copied())
+                .opt_number(t.adev_lo.get(i).copied())
+                .opt_number(t.adev_hi.get(i).copied())
+                .end_row();
+        }
+    }
+    w.finish()
+}
+
+impl<'a> AllanTable<'a> {
+    /// The table of a curve as the analysis computed it.
+    pub fn of_curve(axis: &'a str, c: &'a crate::allan::AllanCurve) -> Self {
+        AllanTable {
+            axis,
+            tau_s: &c.tau_s,
+            m: &c.m,
+            n_terms: &c.n_terms,
+            alpha: &c.alpha,
+            edf: &c.edf,
+            adev: &c.adev,
+            adev_lo: &c.adev_lo,
+            adev_hi: &c.adev_hi,
+        }
+    }
+
+    /// The table of a curve as stored.
+    pub fn of_stored(axis: &'a str, c: &'a crate::analysis::StoredCurve) -> Self {
+        AllanTable {
+            axis,
+            tau_s: &c.tau_s,
+            m: &c.m,
+            n_terms: &c.n_terms,
+            alpha: &c.alpha,
+            edf: &c.edf,
+            adev: &c.adev,
+            adev_lo: &c.adev_lo,
+            adev_hi: &c.adev_hi,
+        }
+    }
+}
+
 /// A file name made of letters, digits, `.`, `_` and `-` only (anything
 /// else becomes `_`), safe inside a quoted `Content-Disposition` value.
 pub fn safe_filename(stem: &str) -> String {

@@ -175,6 +175,18 @@ impl EndpointQuery for AllanChartQuery {
     }
 }
 
+/// `GET /v1/runs/{id}/allan.csv`.
+pub struct AllanTableQuery {
+    pub axis: Option<String>,
+}
+
+impl EndpointQuery for AllanTableQuery {
+    const NAMES: &'static [&'static str] = &["axis"];
+    fn read(q: &Query) -> Result<Self, ApiError> {
+        Ok(AllanTableQuery { axis: axis(q) })
+    }
+}
+
 /// `GET /v1/runs/{id}/frames.svg`.
 pub struct FramesChartQuery {
     pub axis: Option<String>,

@@ -113,6 +113,11 @@ pub fn route_table() -> Vec<Endpoint> {
             on(F::DELETE, runs::delete),
         ),
         get("/v1/runs/{id}/analysis", Key, on(F::GET, runs::analysis)),
+        get(
+            "/v1/runs/{id}/allan.csv",
+            Key,
+            on(F::GET, runs::allan_table),
+        ),
         get("/v1/runs/{id}/allan.svg", Key, on(F::GET, charts::allan)),
         get("/v1/runs/{id}/frames.svg", Key, on(F::GET, charts::frames)),
         get("/v1/jobs", Key, on(F::GET, jobs::list)),

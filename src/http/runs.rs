@@ -1,14 +1,16 @@
-//! `GET /v1/runs/{id}`, `GET /v1/runs/{id}/analysis`, `DELETE /v1/runs/{id}`.
+//! `GET /v1/runs/{id}`, `GET /v1/runs/{id}/analysis`, `GET
+//! /v1/runs/{id}/allan.csv`, `DELETE /v1/runs/{id}`.
 
 use axum::Json;
-use axum::extract::State;
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
 use super::negotiate::{self, Representation};
-use super::params::{PathId, rfc3339};
+use super::params::{PathId, parse_id, rfc3339};
 use super::problem::ApiError;
+use super::query::{AllanTableQuery, EndpointQuery};
 use super::state::AppState;
 use super::views;
 use crate::export::csv;
@@ -70,6 +72,35 @@ pub async fn analysis(
     };
     let filename = csv::safe_filename(&format!("run-{id}-analysis"));
     Ok(negotiate::finish(resp, rep, &filename))
+}
+
+/// The whole-run Allan table of every axis of run `id` (or of `axis`) as
+/// CSV, the same table as `gyrocast analyze --curve-csv`.
+pub async fn allan_table(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let id = parse_id("id", &id)?;
+    let query = AllanTableQuery::parse(raw.as_deref())?;
+    if state.store.run(id).await?.is_none() {
+        return Err(ApiError::NotFound(format!("no run {id}")));
+    }
+    let report = state.store.analysis(id).await?.ok_or_else(|| {
+        ApiError::NotFound(format!(
+            "run {id} has no analysis yet: its job has not succeeded"
+        ))
+    })?;
+    let axes = report
+        .axes_named(query.axis.as_deref())
+        .map_err(|e| ApiError::NotFound(e.to_string()))?;
+    let tables: Vec<csv::AllanTable> = axes
+        .iter()
+        .map(|a| csv::AllanTable::of_stored(&a.name, &a.allan))
+        .collect();
+    let resp = csv::allan_csv(&tables).into_response();
+    let filename = csv::safe_filename(&format!("run-{id}-allan"));
+    Ok(negotiate::finish(resp, Representation::Csv, &filename))
 }
 
 pub async fn delete(
