@@ -65,6 +65,7 @@ fn simulate_then_analyze_recovers_the_coefficients() {
     ]);
     assert_eq!(truth["n_samples"], 120_000);
     assert_eq!(truth["truth"]["coefficients"]["N"], 0.2);
+    assert_eq!(truth["units"]["N"], "deg/sqrt(h)");
 
     let report = json_ok(&[
         "analyze",

@@ -93,13 +93,14 @@ fn upload_waits_for_the_job_and_shows_server_errors() {
         "bar on a pipe: {stderr:?}"
     );
     let docs = json_documents(&out.stdout);
-    assert_eq!(docs.len(), 2, "the upload answer, then the final job");
+    assert_eq!(docs.len(), 1, "the upload answer, with the final job");
     assert_eq!(docs[0]["run"]["serial"], "SN-UP");
     assert_eq!(docs[0]["run"]["label"], "bench 3");
     assert_eq!(docs[0]["run"]["frame_s"], 10.0);
-    assert_eq!(docs[1]["status"], "succeeded", "{}", docs[1]);
-    assert_eq!(docs[1]["id"], docs[0]["job"]["id"]);
-    assert_eq!(docs[1]["progress"], 1.0);
+    let job = &docs[0]["job"];
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["run_id"], docs[0]["run"]["id"]);
+    assert_eq!(job["progress"], 1.0);
 
     // Without --wait: only the answer (here the stored run, 200).
     let out = gyrocast(&upload_args(&file, &base, &[]), None);
@@ -159,7 +160,7 @@ fn upload_sends_the_key() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(json_documents(&out.stdout)[1]["status"], "succeeded");
+    assert_eq!(json_documents(&out.stdout)[0]["job"]["status"], "succeeded");
 
     // The key from the environment works too (the run exists now: 200).
     let out = gyrocast(&upload_args(&file, &server.base, &[]), Some(&key));

@@ -82,6 +82,12 @@ check "fleet page finished loading" "$OUT/fleet.html" 'data-ready="yes"'
 for s in SN-STEADY-1 SN-STEADY-2 SN-DRIFT; do
     check "fleet table lists $s" "$OUT/fleet.html" "data-serial=\"$s\""
 done
+check "fleet times read as minutes in UTC" "$OUT/fleet.html" '<td class="text">2026-03-06 [0-9]{2}:[0-9]{2} UTC</td>'
+if grep -qE '<th[^>]*>N \(deg/√h\)</th>' "$OUT/fleet.html"; then
+    echo "FAILED: the fleet table ranks N and shows it twice"; fail=1
+else
+    echo "ok: the ranked coefficient has one column"
+fi
 check "fleet table says which model auto chose" "$OUT/fleet.html" '<td class="text">(mean|linear|shift|classic|improved)</td>'
 first=$(grep -oE 'data-serial="[^"]+"' "$OUT/fleet.html" | head -1)
 if [[ "$first" == 'data-serial="SN-DRIFT"' ]]; then echo "ok: the drifting gyro is first by risk"
@@ -89,6 +95,7 @@ else echo "FAILED: first row is $first, not SN-DRIFT"; fail=1; fi
 
 browse gyro "#/gyro/SN-DRIFT"
 check "gyro page finished loading" "$OUT/gyro.html" 'data-ready="yes"'
+check "gyro page counts its runs in words" "$OUT/gyro.html" '6 runs; last started 2026-03-06 [0-9]{2}:[0-9]{2} UTC'
 check "gyro page has forecast charts" "$OUT/gyro.html" '<svg'
 check "forecast chart axis carries its unit" "$OUT/gyro.html" 'N \(deg/√h\)'
 check "forecast legend has C and P" "$OUT/gyro.html" 'C = [0-9]'

@@ -232,9 +232,11 @@ impl ForecastChart {
         }
     }
 
+    /// Without explicit x, point i sits at frame index i, counted from 0
+    /// as the API and CSV count frames.
     fn x_of(&self, i: usize) -> f64 {
         if self.x.is_empty() {
-            (i + 1) as f64
+            i as f64
         } else {
             self.x.get(i).copied().unwrap_or(f64::NAN)
         }

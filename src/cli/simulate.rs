@@ -98,7 +98,9 @@ struct Summary<'a> {
     /// What was added beyond the five terms (absent when nothing was).
     #[serde(skip_serializing_if = "Extras::is_none")]
     beyond_ieee952: Extras,
-    units: [(&'static str, &'static str); 5],
+    /// The unit of each coefficient of `truth`, as an object like every
+    /// other `units` gyrocast prints.
+    units: std::collections::BTreeMap<&'static str, &'static str>,
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
@@ -188,13 +190,10 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         seed: args.seed,
         truth: &spec,
         beyond_ieee952: extras,
-        units: [
-            ("Q", "arcsec"),
-            ("N", "deg/sqrt(h)"),
-            ("B", "deg/h"),
-            ("K", "deg/h/sqrt(h)"),
-            ("R", "deg/h^2"),
-        ],
+        units: crate::fit::Term::ALL
+            .into_iter()
+            .map(|t| (t.name(), t.unit()))
+            .collect(),
     })
 }
 

@@ -138,10 +138,9 @@ async fn upload(args: &UploadArgs) -> Result<(), CliError> {
     if let Some(key) = &args.key {
         req = req.header(AUTHORIZATION, format!("Bearer {key}"));
     }
-    let answer = json_answer(req.send().await).await?;
-    print_json(&answer)?;
+    let mut answer = json_answer(req.send().await).await?;
     if !args.wait {
-        return Ok(());
+        return print_json(&answer);
     }
     let Some(job_id) = answer["job"]["id"].as_i64() else {
         return Err(CliError::Remote(
@@ -149,16 +148,20 @@ async fn upload(args: &UploadArgs) -> Result<(), CliError> {
         ));
     };
     let job = wait_job(&client, &base, args.key.as_deref(), job_id).await?;
-    print_json(&job)?;
-    match job["status"].as_str() {
+    // One document: the upload's answer with its job as it ended.
+    let status = job["status"].as_str().map(str::to_string);
+    let detail = job["error"]["detail"]
+        .as_str()
+        .map(|d| format!(": {d}"))
+        .unwrap_or_default();
+    answer["job"] = job;
+    print_json(&answer)?;
+    match status.as_deref() {
         Some("succeeded") => Ok(()),
         other => Err(CliError::JobFailed {
             id: job_id,
             status: other.unwrap_or("unknown").to_string(),
-            detail: job["error"]["detail"]
-                .as_str()
-                .map(|d| format!(": {d}"))
-                .unwrap_or_default(),
+            detail,
         }),
     }
 }

@@ -54,6 +54,19 @@ async function api(path, accept) {
   throw new Error("no valid API key");
 }
 
+// "3 runs", "1 run".
+function plural(count, noun) {
+  return `${count} ${noun}${count === 1 ? "" : "s"}`;
+}
+
+// An RFC 3339 time as "2026-12-16 04:27 UTC"; "–" for none.
+function utc(t) {
+  if (!t) return "–";
+  const d = new Date(t);
+  if (Number.isNaN(d.getTime())) return String(t);
+  return d.toISOString().slice(0, 16).replace("T", " ") + " UTC";
+}
+
 function num(v, digits) {
   if (v === null || v === undefined || Number.isNaN(v)) return "-";
   return Number(v).toPrecision(digits || 4);
@@ -99,9 +112,12 @@ async function fleetPage() {
       chosen: r.chosen_model,
     };
   });
+  // The ranked coefficient has its own column: N or B is not shown twice.
   const columns = [
-    ["serial", "serial", true], ["axis", "axis", true], ["last_run", "last run (UTC)", true],
-    ["n", "N (deg/√h)"], ["b", "B (deg/h)"], ["latest", `latest ${fleet.coefficient} (${unit})`],
+    ["serial", "serial", true], ["axis", "axis", true], ["last_run", "last run", true],
+    ...[["n", "N", "N (deg/√h)"], ["b", "B", "B (deg/h)"]]
+      .filter(([, c]) => c !== fleet.coefficient).map(([k, , label]) => [k, label]),
+    ["latest", `latest ${fleet.coefficient} (${unit})`],
     ["forecast", `${fleet.coefficient} at +${fleet.horizon} frames (${unit})`], ["grade", "grade"],
     ["over", "first frame over threshold"], ["p", "P(over threshold)"], ["risk", "risk"],
     ["chosen", "model", true],
@@ -124,8 +140,9 @@ async function fleetPage() {
     const body = shown.map((r) => el("tr", { "data-serial": r.serial },
       el("td", {}, el("a", { href: "#/gyro/" + encodeURIComponent(r.serial), text: r.serial })),
       el("td", { class: "text", text: r.axis }),
-      el("td", { class: "text", text: r.last_run ? r.last_run.replace("T", " ").replace(/\.\d+Z|Z/, "") : "–" }),
-      el("td", { text: num(r.n) }), el("td", { text: num(r.b) }), el("td", { text: num(r.latest) }),
+      el("td", { class: "text", text: utc(r.last_run) }),
+      ...columns.filter(([k]) => k === "n" || k === "b").map(([k]) => el("td", { text: num(r[k]) })),
+      el("td", { text: num(r.latest) }),
       el("td", { text: num(r.forecast) }), el("td", { text: r.grade === null ? "-" : String(r.grade) }),
       el("td", { class: r.over ? "over" : "", text: r.over ? "+" + r.over : "–" }),
       el("td", { text: r.p === null || r.p === undefined ? "–" : Math.round(100 * r.p) + " %" }),
@@ -169,16 +186,16 @@ async function gyroPage(serial) {
   const [g, jobs] = await Promise.all([api("/v1/gyros/" + s), api("/v1/jobs?limit=200&serial=" + s)]);
   const runs = [...new Map(jobs.jobs.map((j) => [j.run_id, j])).values()];
   const coefs = el("table", {},
-    el("thead", {}, el("tr", {}, ...["axis", "latest frame (UTC)", "Q (arcsec)", "N (deg/√h)", "B (deg/h)", "K (deg/h/√h)", "R (deg/h²)"]
+    el("thead", {}, el("tr", {}, ...["axis", "latest frame", "Q (arcsec)", "N (deg/√h)", "B (deg/h)", "K (deg/h/√h)", "R (deg/h²)"]
       .map((h, i) => el("th", { class: i < 2 ? "text" : "", text: h })))),
     el("tbody", {}, ...g.axes.map((a) => el("tr", {},
-      el("td", { text: a.axis }), el("td", { class: "text", text: a.t }),
+      el("td", { text: a.axis }), el("td", { class: "text", text: utc(a.t) }),
       ...["Q", "N", "B", "K", "R"].map((c) => el("td", { text: num(a.coefficients[c]) }))))));
   const runList = el("ul", {}, ...runs.map((j) => el("li", {},
     el("a", { href: "#/run/" + j.run_id, text: "run " + j.run_id }), ` — job ${j.id} ${j.status}`)));
   const charts = el("div", { class: "charts" });
   main.replaceChildren(el("h1", { text: "Gyro " + serial }),
-    el("p", { class: "muted", text: `${g.runs} runs; last started ${g.last_run_started_at || "–"}` }),
+    el("p", { class: "muted", text: `${plural(g.runs, "run")}; last started ${utc(g.last_run_started_at)}` }),
     coefs, el("h2", { text: "Runs" }), runList, el("h2", { text: "Histories and forecasts" }), charts);
   for (const a of g.axes) {
     for (const c of ["N", "B"]) {
@@ -189,7 +206,7 @@ async function gyroPage(serial) {
       if (h.points.length < MIN_FORECAST_POINTS) {
         const box = el("figure", { class: "chart", "data-chart": label });
         box.append(el("figcaption", { class: "muted", text: label }),
-          el("p", { class: "muted", text: `${c} is resolved in ${h.points.length} frame${h.points.length === 1 ? "" : "s"}; a forecast needs ${MIN_FORECAST_POINTS} (the run pages say why).` }));
+          el("p", { class: "muted", text: `${c} is resolved in ${plural(h.points.length, "frame")}; a forecast needs ${MIN_FORECAST_POINTS} (the run pages say why).` }));
         charts.append(box);
         continue;
       }
@@ -207,7 +224,7 @@ async function runPage(id) {
   const run = await api("/v1/runs/" + encodeURIComponent(id));
   const charts = el("div", { class: "charts" });
   main.replaceChildren(el("h1", { text: `Run ${run.id} of ` }, el("a", { href: "#/gyro/" + encodeURIComponent(run.serial), text: run.serial })),
-    el("p", { class: "muted", text: `${run.n_samples} samples at ${run.sample_rate_hz} Hz, axes ${run.axes.join(", ")}, frames of ${run.frame_s} s; job ${run.job ? run.job.status : "–"}` }),
+    el("p", { class: "muted", text: `${run.n_samples} samples at ${run.sample_rate_hz} Hz from ${utc(run.started_at)}, axes ${run.axes.join(", ")}, frames of ${run.frame_s} s; job ${run.job ? run.job.status : "–"}` }),
     charts);
   for (const axis of run.axes) {
     const q = new URLSearchParams({ axis });
