@@ -299,35 +299,32 @@ pub fn allan_csv(axes: &[AllanTable]) -> String {
     w.finish()
 }
 
+/// Both curve types name their columns alike.
+macro_rules! table_of {
+    ($axis:expr, $c:expr) => {
+        AllanTable {
+            axis: $axis,
+            tau_s: &$c.tau_s,
+            m: &$c.m,
+            n_terms: &$c.n_terms,
+            alpha: &$c.alpha,
+            edf: &$c.edf,
+            adev: &$c.adev,
+            adev_lo: &$c.adev_lo,
+            adev_hi: &$c.adev_hi,
+        }
+    };
+}
+
 impl<'a> AllanTable<'a> {
     /// The table of a curve as the analysis computed it.
     pub fn of_curve(axis: &'a str, c: &'a crate::allan::AllanCurve) -> Self {
-        AllanTable {
-            axis,
-            tau_s: &c.tau_s,
-            m: &c.m,
-            n_terms: &c.n_terms,
-            alpha: &c.alpha,
-            edf: &c.edf,
-            adev: &c.adev,
-            adev_lo: &c.adev_lo,
-            adev_hi: &c.adev_hi,
-        }
+        table_of!(axis, c)
     }
 
     /// The table of a curve as stored.
     pub fn of_stored(axis: &'a str, c: &'a crate::analysis::StoredCurve) -> Self {
-        AllanTable {
-            axis,
-            tau_s: &c.tau_s,
-            m: &c.m,
-            n_terms: &c.n_terms,
-            alpha: &c.alpha,
-            edf: &c.edf,
-            adev: &c.adev,
-            adev_lo: &c.adev_lo,
-            adev_hi: &c.adev_hi,
-        }
+        table_of!(axis, c)
     }
 }
 
