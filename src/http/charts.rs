@@ -24,8 +24,12 @@ fn chart_error(e: StoredChartError) -> ApiError {
     }
 }
 
-/// The analysis of run `id`, or a 404 saying why there is none.
-async fn analysis_of(state: &AppState, id: i64) -> Result<(String, StoredReport), ApiError> {
+/// The serial and analysis of run `id`, or a 404 saying why there is
+/// none.
+pub(super) async fn analysis_of(
+    state: &AppState,
+    id: i64,
+) -> Result<(String, StoredReport), ApiError> {
     let run = state
         .store
         .run(id)

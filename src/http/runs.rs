@@ -7,6 +7,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde_json::{Value, json};
 
+use super::charts;
 use super::negotiate::{self, Representation};
 use super::params::{PathId, parse_id, rfc3339};
 use super::problem::ApiError;
@@ -83,14 +84,7 @@ pub async fn allan_table(
 ) -> Result<Response, ApiError> {
     let id = parse_id("id", &id)?;
     let query = AllanTableQuery::parse(raw.as_deref())?;
-    if state.store.run(id).await?.is_none() {
-        return Err(ApiError::NotFound(format!("no run {id}")));
-    }
-    let report = state.store.analysis(id).await?.ok_or_else(|| {
-        ApiError::NotFound(format!(
-            "run {id} has no analysis yet: its job has not succeeded"
-        ))
-    })?;
+    let (_, report) = charts::analysis_of(&state, id).await?;
     let axes = report
         .axes_named(query.axis.as_deref())
         .map_err(|e| ApiError::NotFound(e.to_string()))?;

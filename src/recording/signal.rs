@@ -141,16 +141,14 @@ impl Recording {
                 why: "",
             });
         }
-        let timing = match (table.time.as_deref(), declared) {
-            (Some(t), _) => Some(check_timing(t, table.time_origin_s, declared)?),
-            (None, Some(_)) => None,
-            (None, None) => return Err(RecordingError::NoSampleRate),
-        };
-        let fs = match (declared, &timing) {
-            (Some(hz), _) => hz,
-            (None, Some(t)) => t.measured_rate_hz,
-            (None, None) => return Err(RecordingError::NoSampleRate),
-        };
+        let timing = table
+            .time
+            .as_deref()
+            .map(|t| check_timing(t, table.time_origin_s, declared))
+            .transpose()?;
+        let fs = declared
+            .or(timing.as_ref().map(|t| t.measured_rate_hz))
+            .ok_or(RecordingError::NoSampleRate)?;
         let factor = opts.unit.to_internal();
         let (signal, factor) = match opts.kind {
             InputKind::Rate => (Signal::RateDph, factor),
