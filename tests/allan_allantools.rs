@@ -1,13 +1,16 @@
 //! Allan deviation against allantools 2024.6 (fixtures written by
-//! scripts/reference/allan_fixtures.py), the NIST SP 1065 NBS14 test set,
-//! and properties (scaling, offset, phase/rate equivalence, noise types).
+//! scripts/reference/allan_fixtures.py), the other deviations of
+//! `--deviation` against it too (scripts/reference/deviation_fixtures.py),
+//! the NIST SP 1065 NBS14 test set, and properties (scaling, offset,
+//! phase/rate equivalence, noise types).
 
 use gyrocast::allan::{
-    Series, TauSpec, adev, averaging_factors, greenhall_edf, identify_noise, mdev, oadev,
-    oadev_curve, phase_from_rate,
+    Deviation, Series, TauSpec, adev, averaging_factors, deviation_curve, greenhall_edf,
+    identify_noise, mdev, oadev, oadev_curve, phase_from_rate,
 };
 use proptest::prelude::*;
 use serde::Deserialize;
+use std::collections::BTreeMap;
 
 #[derive(Deserialize)]
 struct Fixture {
@@ -181,6 +184,103 @@ fn greenhall_edf_matches_allantools() {
             c.m,
             c.n_phase,
             c.overlapping,
+            c.edf
+        );
+    }
+}
+
+#[derive(Deserialize)]
+struct DeviationFixture {
+    cases: Vec<DeviationCase>,
+    edf: Vec<DeviationEdf>,
+}
+
+#[derive(Deserialize)]
+struct DeviationCase {
+    name: String,
+    kind: String,
+    seed: u64,
+    n: usize,
+    slope: f64,
+    data_type: String,
+    tau0_s: f64,
+    spec: String,
+    check_sum: f64,
+    #[serde(flatten)]
+    deviations: BTreeMap<String, Dev>,
+}
+
+#[derive(Deserialize)]
+struct DeviationEdf {
+    deviation: String,
+    alpha: i32,
+    m: usize,
+    n_phase: usize,
+    edf: f64,
+}
+
+fn deviation_fixture() -> DeviationFixture {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/allan/deviations.json"
+    );
+    let text = std::fs::read_to_string(path).expect("fixture present");
+    serde_json::from_str(&text).expect("fixture parses")
+}
+
+#[test]
+fn every_deviation_matches_allantools_at_its_taus() {
+    let fixture = deviation_fixture();
+    assert_eq!(fixture.cases.len(), 5);
+    for case in fixture.cases {
+        let data: Vec<f64> = generate(&case.kind, case.seed, case.n, 0.0)
+            .into_iter()
+            .enumerate()
+            .map(|(i, x)| x + case.slope * i as f64)
+            .collect();
+        let sum: f64 = data.iter().sum();
+        assert!(
+            (sum - case.check_sum).abs() <= 1e-12 * case.check_sum.abs().max(1.0),
+            "{}: generator",
+            case.name
+        );
+        let series = if case.data_type == "freq" {
+            Series::Rate(&data)
+        } else {
+            Series::Phase(&data)
+        };
+        let spec: TauSpec = case.spec.parse().unwrap();
+        let ms = averaging_factors(&spec, series.n_phase(), case.tau0_s).unwrap();
+        assert_eq!(case.deviations.len(), Deviation::ALL.len(), "{}", case.name);
+        for deviation in Deviation::ALL {
+            let want = &case.deviations[deviation.as_str()];
+            let got = deviation_curve(series, case.tau0_s, &ms, deviation).unwrap();
+            let what = format!("{} {deviation}", case.name);
+            assert_eq!(got.n_terms, want.n, "{what}: taus kept and their terms");
+            for i in 0..got.m.len() {
+                assert!(rel(got.tau_s[i], want.tau_s[i]) < 1e-12, "{what}: tau");
+                let r = rel(got.dev[i], want.dev[i]);
+                assert!(r < 1e-9, "{what} m={}: off by {r:e}", got.m[i]);
+                assert!(got.lo[i] < got.dev[i] && got.dev[i] < got.hi[i], "{what}");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_deviation_edf_matches_allantools() {
+    let cases = deviation_fixture().edf;
+    assert!(cases.len() > 400);
+    for c in cases {
+        let deviation: Deviation = c.deviation.parse().unwrap();
+        let ours = deviation.edf(c.alpha, c.m, c.n_phase);
+        assert!(
+            rel(ours, c.edf) < 1e-9,
+            "{} alpha {} m {} N {}: {ours} vs {}",
+            c.deviation,
+            c.alpha,
+            c.m,
+            c.n_phase,
             c.edf
         );
     }

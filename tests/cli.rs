@@ -646,3 +646,118 @@ fn default_bands_depart_from_stable32_only_where_few_averages_named_the_type() {
     assert!(departed.contains(&(2048, 0)), "{departed:?}");
     assert!(departed.contains(&(4096, 0)), "{departed:?}");
 }
+
+#[test]
+fn deviation_prints_the_chosen_deviation_beside_the_fit_and_as_a_table() {
+    use gyrocast::allan::{Deviation, Series, TauSpec, averaging_factors, deviation_curve};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("ramp.f64le");
+    // A rate ramp of 200 deg/h^2 on white noise, written in deg/h (the
+    // internal unit, so the file's values are the analysed ones).
+    json_ok(&[
+        "simulate",
+        "--out",
+        path_str(&file),
+        "--rate",
+        "50",
+        "--duration-s",
+        "1800",
+        "--axes",
+        "x",
+        "--n",
+        "0.05",
+        "--r",
+        "200",
+        "--unit",
+        "deg/h",
+    ]);
+    let table_path = dir.path().join("ohdev.csv");
+    let analyze = |extra: &[&str]| {
+        let mut a = vec![
+            "analyze",
+            path_str(&file),
+            "--rate",
+            "50",
+            "--input",
+            "rate",
+            "--unit",
+            "deg/h",
+            "--taus",
+            "octave",
+        ];
+        a.extend_from_slice(extra);
+        json_ok(&a)
+    };
+    let report = analyze(&["--deviation", "ohdev", "--curve-csv", path_str(&table_path)]);
+    let axis = &report["axes"][0];
+    let got = &axis["deviation"];
+    assert_eq!(got["deviation"], "ohdev");
+    assert_eq!(got["unit"], "deg/h");
+
+    // The same numbers as the library's curve of the file's samples.
+    let bytes = std::fs::read(&file).unwrap();
+    let rate: Vec<f64> = bytes
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    let ms = averaging_factors(&TauSpec::Octave, rate.len() + 1, 0.02).unwrap();
+    let want = deviation_curve(Series::Rate(&rate), 0.02, &ms, Deviation::Ohdev).unwrap();
+    let values = |key: &str| -> Vec<f64> {
+        got[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    for (key, want) in [("dev", &want.dev), ("lo", &want.lo), ("hi", &want.hi)] {
+        let got = values(key);
+        assert_eq!(got.len(), want.len(), "{key}");
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-12 * w.abs(), "{key}: {g} vs {w}");
+        }
+    }
+    // The ramp lifts the fit's OADEV at the longest taus; OHDEV does not
+    // see it.
+    let adev = axis["allan"]["adev"].as_array().unwrap();
+    let last = want.dev.len() - 1;
+    let oadev_last = adev[last].as_f64().unwrap();
+    assert!(
+        oadev_last > 5.0 * want.dev[last],
+        "oadev {oadev_last} vs ohdev {}",
+        want.dev[last]
+    );
+
+    // The table: ohdev's columns, one row per tau.
+    let table = std::fs::read_to_string(&table_path).unwrap();
+    let rows: Vec<&str> = table.split("\r\n").filter(|l| !l.is_empty()).collect();
+    assert_eq!(
+        rows[0],
+        "axis,tau_s,m,n,alpha,edf,ohdev_deg_h,ohdev_lo_deg_h,ohdev_hi_deg_h"
+    );
+    assert_eq!(rows.len(), 1 + want.dev.len());
+    let first: Vec<f64> = rows[1]
+        .split(',')
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(first[5], want.dev[0]);
+
+    // TDEV is tau MDEV / sqrt 3, in arcsec (deg/h times s).
+    let mdev = analyze(&["--deviation", "mdev"]);
+    let tdev = analyze(&["--deviation", "tdev"]);
+    let tdev = &tdev["axes"][0]["deviation"];
+    assert_eq!(tdev["unit"], "arcsec");
+    let mdev = &mdev["axes"][0]["deviation"];
+    for i in 0..mdev["dev"].as_array().unwrap().len() {
+        let tau = mdev["tau_s"][i].as_f64().unwrap();
+        let expected = tau * mdev["dev"][i].as_f64().unwrap() / 3f64.sqrt();
+        let t = tdev["dev"][i].as_f64().unwrap();
+        assert!(
+            (t - expected).abs() <= 1e-12 * expected,
+            "{t} vs {expected}"
+        );
+    }
+    // Without the flag, no deviation: the report is as before.
+    assert!(analyze(&[])["axes"][0].get("deviation").is_none());
+}

@@ -1,8 +1,9 @@
 //! Allan-family deviations from phase (accumulated angle) data, O(N) per
 //! averaging factor: overlapping ADEV (NIST SP 1065 eq. 11), non-overlapping
-//! ADEV (eq. 7 written on phase, Stable32's "Allan") and modified ADEV
-//! (eq. 14, used by noise identification), plus the rate -> phase
-//! integration they all start from.
+//! ADEV (eq. 7 written on phase, Stable32's "Allan"), modified ADEV
+//! (eq. 14, used by noise identification), the Hadamard deviation in both
+//! forms (eqs. 17-18) and the total deviation (eq. 25), plus the rate ->
+//! phase integration they all start from.
 
 use std::borrow::Cow;
 
@@ -125,6 +126,53 @@ pub(crate) fn mdev_unchecked(phase: &[f64], tau0_s: f64, m: usize) -> (f64, usiz
     let tau = m as f64 * tau0_s;
     let mf = m as f64;
     ((sum / (2.0 * terms as f64 * mf * mf)).sqrt() / tau, terms)
+}
+
+/// Hadamard deviation at stride `stride` (1: overlapping, NIST SP 1065
+/// eq. 18; `m`: non-overlapping, eq. 17 written on phase, as allantools'
+/// `calc_hdev_phase`): `sigma^2 = sum (x[i+3m] - 3x[i+2m] + 3x[i+m] - x[i])^2
+/// / (6 n tau^2)` over the n starts i = 0, stride, 2 stride, ... with
+/// i + 3m < N. Needs N >= 3m + 1. Returns (deviation, n).
+pub(crate) fn hdev_unchecked(phase: &[f64], tau0_s: f64, m: usize, stride: usize) -> (f64, usize) {
+    let terms = (phase.len() - 3 * m - 1) / stride + 1;
+    let sum: f64 = (0..terms)
+        .map(|k| {
+            let i = k * stride;
+            let d = phase[i + 3 * m] - 3.0 * phase[i + 2 * m] + 3.0 * phase[i + m] - phase[i];
+            d * d
+        })
+        .sum();
+    let tau = m as f64 * tau0_s;
+    ((sum / (6.0 * terms as f64)).sqrt() / tau, terms)
+}
+
+/// Total deviation, NIST SP 1065 eq. 25: the overlapping second differences
+/// centred on every interior point i = 1 .. N-2 of a series extended at
+/// both ends by reflection, x*(-j) = 2x(0) - x(j) and
+/// x*(N-1+j) = 2x(N-1) - x(N-1-j), divided by 2 tau^2 (N - 2). Needs
+/// 1 <= m <= N - 1 and N >= 3. Returns (deviation, N - 2).
+pub(crate) fn totdev_unchecked(phase: &[f64], tau0_s: f64, m: usize) -> (f64, usize) {
+    let n = phase.len() as isize;
+    let last = phase[phase.len() - 1];
+    let extended = |j: isize| -> f64 {
+        if j < 0 {
+            2.0 * phase[0] - phase[(-j) as usize]
+        } else if j >= n {
+            2.0 * last - phase[(2 * (n - 1) - j) as usize]
+        } else {
+            phase[j as usize]
+        }
+    };
+    let mi = m as isize;
+    let sum: f64 = (1..n - 1)
+        .map(|i| {
+            let d = extended(i - mi) - 2.0 * phase[i as usize] + extended(i + mi);
+            d * d
+        })
+        .sum();
+    let terms = phase.len() - 2;
+    let tau = m as f64 * tau0_s;
+    ((sum / (2.0 * terms as f64)).sqrt() / tau, terms)
 }
 
 /// Sum of squared overlapping second differences; fixed-width lanes over

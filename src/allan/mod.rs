@@ -12,6 +12,7 @@ pub mod confidence;
 pub mod curve;
 pub mod deviation;
 pub mod edf;
+pub mod family;
 pub mod noise_id;
 pub mod taus;
 
@@ -19,6 +20,7 @@ pub use confidence::{CONFIDENCE_68, chi2_bounds};
 pub use curve::{AllanCurve, adev_curve, oadev_curve};
 pub use deviation::{Series, adev, mdev, oadev, phase_from_rate};
 pub use edf::greenhall_edf;
+pub use family::{Deviation, DeviationCurve, UnknownDeviation, deviation_curve};
 pub use noise_id::{
     MIN_LAG1_POINTS, NoiseEstimate, NoiseIdMethod, identify_noise, identify_noise_detailed,
 };

@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use thiserror::Error;
 
-use crate::allan::{self, AllanCurve, AllanError, Series, TauSpec};
+use crate::allan::{self, AllanCurve, AllanError, Deviation, DeviationCurve, Series, TauSpec};
 use crate::fit::{self, FitError, FitInput, FitParams, FitReport};
 use crate::recording::{Recording, Signal};
 
@@ -26,8 +26,8 @@ pub use frames::{
     TooManyFrames, frames, layout,
 };
 pub use report::{
-    AnalysisReport, AxisChoiceError, AxisReport, FrameReport, InputSummary, StoredAxis,
-    StoredCoefficients, StoredCurve, StoredFrame, StoredReport, UNITS,
+    AnalysisReport, AxisChoiceError, AxisReport, DeviationReport, FrameReport, InputSummary,
+    StoredAxis, StoredCoefficients, StoredCurve, StoredFrame, StoredReport, UNITS,
 };
 
 /// Parameters of one analysis.
@@ -47,6 +47,8 @@ pub struct AnalysisParams {
     /// sample rate, or longer than the recording) are an error. When not,
     /// the report has no frames and says why in `warnings`.
     pub require_frames: bool,
+    /// A deviation to print beside the fit's OADEV, on the grid of `taus`.
+    pub deviation: Option<Deviation>,
 }
 
 /// The paper's frame length, s: the default of every upload and analysis.
@@ -61,6 +63,7 @@ impl Default for AnalysisParams {
             fit: FitParams::default(),
             noise_types: NoiseTypes::default(),
             require_frames: true,
+            deviation: None,
         }
     }
 }
@@ -103,7 +106,7 @@ struct Task {
 }
 
 enum Outcome {
-    Whole(Box<(AllanCurve, FitReport)>),
+    Whole(Box<(AllanCurve, FitReport, Option<DeviationCurve>)>),
     Frame(FrameReport),
 }
 
@@ -159,12 +162,13 @@ pub fn analyze(
     for (task, outcome) in tasks.iter().zip(outcomes) {
         match outcome {
             Outcome::Whole(whole) => {
-                let (allan, fit) = *whole;
+                let (allan, fit, deviation) = *whole;
                 axes.push(AxisReport {
                     name: rec.axes[task.axis].name.clone(),
                     coefficients: fit.coefficients,
                     allan,
                     fit,
+                    deviation: deviation.map(DeviationReport::new),
                     frames: Vec::with_capacity(frames.len()),
                 });
             }
@@ -275,21 +279,26 @@ fn run_task(
                 &whole_fit.grid,
             )
             .map_err(fit_err)?;
+            let printed_ms = || {
+                allan::averaging_factors(&taus_within(&params.taus, n_phase, tau0), n_phase, tau0)
+                    .map_err(allan_err)
+            };
+            let deviation = params
+                .deviation
+                .map(|d| {
+                    let ms = printed_ms()?;
+                    allan::deviation_curve(series, tau0, &ms, d).map_err(allan_err)
+                })
+                .transpose()?;
             let mut curve = if params.taus == fit_grid {
                 fit_curve
             } else {
-                let ms = allan::averaging_factors(
-                    &taus_within(&params.taus, n_phase, tau0),
-                    n_phase,
-                    tau0,
-                )
-                .map_err(allan_err)?;
-                allan::oadev_curve(series, tau0, &ms).map_err(allan_err)?
+                allan::oadev_curve(series, tau0, &printed_ms()?).map_err(allan_err)?
             };
             if params.noise_types == NoiseTypes::Model {
                 bands::restrict_to_model(&mut curve, &fit.model_x);
             }
-            Outcome::Whole(Box::new((curve, fit)))
+            Outcome::Whole(Box::new((curve, fit, deviation)))
         }
     })
 }

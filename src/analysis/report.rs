@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Deserializer, Serialize};
 
 use super::AnalysisParams;
-use crate::allan::AllanCurve;
+use crate::allan::{AllanCurve, DeviationCurve};
 use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
@@ -101,7 +101,31 @@ pub struct AxisReport {
     pub coefficients: Coefficients,
     /// Details of the whole-run fit: standard errors, slope read-off.
     pub fit: FitReport,
+    /// The whole-run deviation asked for with `--deviation`, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deviation: Option<DeviationReport>,
     pub frames: Vec<FrameReport>,
+}
+
+/// A deviation curve of the whole run with the unit of its values.
+#[derive(Debug, Clone, Serialize)]
+pub struct DeviationReport {
+    #[serde(flatten)]
+    pub curve: DeviationCurve,
+    /// Unit of `dev`, `lo` and `hi`: deg/h, or arcsec for TDEV (tau times
+    /// a deviation in deg/h).
+    pub unit: &'static str,
+}
+
+impl DeviationReport {
+    pub fn new(curve: DeviationCurve) -> Self {
+        let unit = if curve.deviation.is_of_phase() {
+            "arcsec"
+        } else {
+            "deg/h"
+        };
+        DeviationReport { curve, unit }
+    }
 }
 
 #[derive(Debug, Clone, Default, Serialize)]

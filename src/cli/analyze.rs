@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{CliError, input, print_json, progress, summary};
-use crate::allan::TauSpec;
+use crate::allan::{Deviation, TauSpec};
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
 use crate::export::csv;
@@ -65,9 +65,16 @@ pub struct AnalyzeArgs {
     #[arg(long, requires = "plot")]
     pub plot_axis: Option<String>,
     /// Also write the whole-run Allan table of every axis (tau, m, n,
-    /// alpha, edf, adev and its 68.3 % bounds) to this CSV file.
+    /// alpha, edf, adev and its 68.3 % bounds) to this CSV file; with
+    /// --deviation, that deviation's table.
     #[arg(long)]
     pub curve_csv: Option<PathBuf>,
+    /// Also compute this deviation of the whole run on the --taus grid,
+    /// with its 68.3 % bounds, as allantools defines it: oadev, mdev,
+    /// hdev, ohdev (Hadamard: blind to a rate ramp), tdev (arcsec) or
+    /// totdev. The fit always uses oadev.
+    #[arg(long, value_parser = parse_deviation)]
+    pub deviation: Option<Deviation>,
     /// Print the full report as JSON, also on a terminal (a pipe always
     /// gets JSON; a terminal otherwise gets a short table).
     #[arg(long)]
@@ -77,6 +84,11 @@ pub struct AnalyzeArgs {
 fn parse_noise_types(s: &str) -> Result<NoiseTypes, String> {
     s.parse()
         .map_err(|e: analysis::UnknownNoiseTypes| e.to_string())
+}
+
+fn parse_deviation(s: &str) -> Result<Deviation, String> {
+    s.parse()
+        .map_err(|e: crate::allan::UnknownDeviation| e.to_string())
 }
 
 fn parse_kind(s: &str) -> Result<InputKind, String> {
@@ -140,6 +152,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         taus: args.taus.clone().unwrap_or_default(),
         noise_types: args.noise_types,
         require_frames: args.frame_s.is_some(),
+        deviation: args.deviation,
         ..AnalysisParams::default()
     };
     let bar = progress::bar(progress::FRACTION_STEPS, "analyzing");
@@ -153,7 +166,10 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         let tables: Vec<csv::AllanTable> = report
             .axes
             .iter()
-            .map(|a| csv::AllanTable::of_curve(&a.name, &a.allan))
+            .map(|a| match &a.deviation {
+                Some(d) => csv::AllanTable::of_deviation(&a.name, d),
+                None => csv::AllanTable::of_curve(&a.name, &a.allan),
+            })
             .collect();
         write_file(out, csv::allan_csv(&tables))?;
     }

@@ -85,6 +85,27 @@ pub fn summary(file: &str, report: &AnalysisReport) -> String {
             count(axis.frames.len(), "frame", "frames")
         );
     }
+    for axis in &report.axes {
+        let Some(d) = &axis.deviation else { continue };
+        let c = &d.curve;
+        let lowest = (0..c.dev.len()).min_by(|&a, &b| c.dev[a].total_cmp(&c.dev[b]));
+        if let Some(i) = lowest {
+            let _ = writeln!(
+                out,
+                "axis {}: {} over {} from {} to {} s, lowest {} {} [{}, {}] at {} s",
+                axis.name,
+                c.deviation,
+                count(c.tau_s.len(), "tau", "taus"),
+                significant(c.tau_s[0]),
+                significant(c.tau_s[c.tau_s.len() - 1]),
+                significant(c.dev[i]),
+                d.unit,
+                significant(c.lo[i]),
+                significant(c.hi[i]),
+                significant(c.tau_s[i])
+            );
+        }
+    }
     if !report.warnings.is_empty() {
         let _ = writeln!(out, "warnings:");
         for w in report.warnings.iter().take(MAX_WARNINGS) {

@@ -249,11 +249,14 @@ pub fn analysis_csv(report: &StoredReport, time_of: impl Fn(f64) -> String) -> S
     w.finish()
 }
 
-/// One axis's Allan curve as a table: every column of one length, one row
-/// per tau.
+/// One axis's Allan curve, or another deviation of it, as a table: every
+/// column of one length, one row per tau.
 #[derive(Debug, Clone, Copy)]
 pub struct AllanTable<'a> {
     pub axis: &'a str,
+    /// Name and unit of the value columns: `adev` and `deg_h` name them
+    /// `adev_deg_h`, `adev_lo_deg_h` and `adev_hi_deg_h`.
+    pub value: (&'static str, &'static str),
     pub tau_s: &'a [f64],
     pub m: &'a [usize],
     pub n_terms: &'a [usize],
@@ -267,8 +270,10 @@ pub struct AllanTable<'a> {
 /// The Allan tables of `axes`, as Stable32 shows one (tau, averaging
 /// factor, number of terms, noise type alpha, EDF, and the deviation
 /// between its 68.3 % bounds), one row per tau and axis:
-/// `axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h`.
+/// `axis,tau_s,m,n,alpha,edf,adev_deg_h,adev_lo_deg_h,adev_hi_deg_h`. The
+/// value columns are named after the first table's `value`.
 pub fn allan_csv(axes: &[AllanTable]) -> String {
+    let (name, unit) = axes.first().map_or(ADEV_COLUMNS, |t| t.value);
     let mut w = CsvWriter::new();
     w.row(&[
         "axis",
@@ -277,9 +282,9 @@ pub fn allan_csv(axes: &[AllanTable]) -> String {
         "n",
         "alpha",
         "edf",
-        "adev_deg_h",
-        "adev_lo_deg_h",
-        "adev_hi_deg_h",
+        format!("{name}_{unit}").as_str(),
+        format!("{name}_lo_{unit}").as_str(),
+        format!("{name}_hi_{unit}").as_str(),
     ]);
     for t in axes {
         for i in 0..t.tau_s.len() {
@@ -300,10 +305,14 @@ pub fn allan_csv(axes: &[AllanTable]) -> String {
 }
 
 /// Both curve types name their columns alike.
+/// The value columns of an overlapping Allan deviation in deg/h.
+const ADEV_COLUMNS: (&str, &str) = ("adev", "deg_h");
+
 macro_rules! table_of {
     ($axis:expr, $c:expr) => {
         AllanTable {
             axis: $axis,
+            value: ADEV_COLUMNS,
             tau_s: &$c.tau_s,
             m: &$c.m,
             n_terms: &$c.n_terms,
@@ -325,6 +334,28 @@ impl<'a> AllanTable<'a> {
     /// The table of a curve as stored.
     pub fn of_stored(axis: &'a str, c: &'a crate::analysis::StoredCurve) -> Self {
         table_of!(axis, c)
+    }
+
+    /// The table of a deviation asked for with `--deviation`.
+    pub fn of_deviation(axis: &'a str, d: &'a crate::analysis::DeviationReport) -> Self {
+        let c = &d.curve;
+        let unit = if c.deviation.is_of_phase() {
+            "arcsec"
+        } else {
+            "deg_h"
+        };
+        AllanTable {
+            axis,
+            value: (c.deviation.as_str(), unit),
+            tau_s: &c.tau_s,
+            m: &c.m,
+            n_terms: &c.n_terms,
+            alpha: &c.alpha,
+            edf: &c.edf,
+            adev: &c.dev,
+            adev_lo: &c.lo,
+            adev_hi: &c.hi,
+        }
     }
 }
 
