@@ -1208,6 +1208,71 @@ paths:
         '503':
           $ref: '#/components/responses/Unavailable'
 
+  /v1/runs/{id}/imu.yaml:
+    get:
+      tags: [runs]
+      operationId: runKalibrYaml
+      summary: Kalibr imu.yaml of a run
+      description: |
+        The run's gyro noise terms as Kalibr's `imu.yaml`, the same file as
+        `gyrocast export kalibr RUN`: `gyroscope_noise_density` (rad/s/sqrt(Hz))
+        is the IEEE Std 952 angle random walk N (deg/sqrt(h)) x (pi/180) / 60;
+        `gyroscope_random_walk` (rad/s^2/sqrt(Hz)) is the rate random walk K
+        (deg/h/sqrt(h)) x (pi/180) / 3600^1.5, not the bias instability B.
+        Each is the largest over the axes; a term the run does not resolve
+        is replaced by the upper bound the measured Allan curve allows, and
+        a comment says so. `update_rate` is the sample rate (Hz); `rostopic`
+        is `topic`. Comments say which term and conversion each value is.
+        Gyro-only runs carry no accelerometer keys (a comment says so).
+      parameters:
+        - $ref: '#/components/parameters/RunId'
+        - name: topic
+          in: query
+          description: The ROS topic written as `rostopic` (default `/imu0`).
+          schema: {type: string, minLength: 1, maxLength: 256, pattern: '^[A-Za-z/~][A-Za-z0-9_/~]*$'}
+      responses:
+        '200':
+          description: The file (shown here as the document it parses to).
+          content:
+            application/yaml:
+              schema:
+                type: object
+                required: [rostopic, update_rate]
+                properties:
+                  gyroscope_noise_density:
+                    type: number
+                    exclusiveMinimum: 0
+                    description: rad/s/sqrt(Hz), from N.
+                  gyroscope_random_walk:
+                    type: number
+                    exclusiveMinimum: 0
+                    description: rad/s^2/sqrt(Hz), from K.
+                  rostopic: {type: string}
+                  update_rate:
+                    type: number
+                    exclusiveMinimum: 0
+                    description: Hz.
+          headers:
+            Content-Disposition:
+              description: '`attachment; filename="run-<id>-imu.yaml"`.'
+              schema: {type: string}
+        '400':
+          $ref: '#/components/responses/BadParameter'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '408':
+          $ref: '#/components/responses/RequestTimeout'
+        '422':
+          $ref: '#/components/responses/BadData'
+        '500':
+          $ref: '#/components/responses/Internal'
+        '503':
+          $ref: '#/components/responses/Unavailable'
+
   /v1/runs/{id}/allan.svg:
     get:
       tags: [charts]

@@ -761,3 +761,86 @@ fn deviation_prints_the_chosen_deviation_beside_the_fit_and_as_a_table() {
     // Without the flag, no deviation: the report is as before.
     assert!(analyze(&[])["axes"][0].get("deviation").is_none());
 }
+
+#[test]
+fn export_kalibr_writes_the_largest_axis_in_kalibrs_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("run.f64le");
+    json_ok(&[
+        "simulate",
+        "--out",
+        path_str(&file),
+        "--rate",
+        "100",
+        "--duration-s",
+        "600",
+        "--axes",
+        "x,y",
+        "--n",
+        "0.1",
+        "--seed",
+        "3",
+    ]);
+    let out = gyrocast(&[
+        "analyze",
+        path_str(&file),
+        "--rate",
+        "100",
+        "--axes",
+        "2",
+        "--input",
+        "rate",
+        "--unit",
+        "deg/s",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json_path = dir.path().join("run.json");
+    std::fs::write(&json_path, &out.stdout).unwrap();
+    let yaml_path = dir.path().join("imu.yaml");
+    let out = gyrocast(&[
+        "export",
+        "kalibr",
+        path_str(&json_path),
+        "--topic",
+        "/imu/data",
+        "--out",
+        path_str(&yaml_path),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let yaml = std::fs::read_to_string(&yaml_path).unwrap();
+    let value = |key: &str| -> f64 {
+        yaml.lines()
+            .find_map(|l| l.strip_prefix(&format!("{key}: ")))
+            .unwrap_or_else(|| panic!("no {key}: {yaml}"))
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let largest_n = (0..2)
+        .map(|i| report["axes"][i]["coefficients"]["N"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    // By hand: deg/sqrt(h) x (pi / 180) rad/deg / 60 sqrt(s)/sqrt(h).
+    let n = value("gyroscope_noise_density");
+    assert!((n / (largest_n * 0.017_453_292_519_943_3 / 60.0) - 1.0).abs() < 1e-6);
+    assert_eq!(value("update_rate"), 100.0);
+    assert!(yaml.contains("rostopic: /imu/data\n"));
+    // K is not resolved in 10 minutes of white noise: a bound, said so.
+    assert!(value("gyroscope_random_walk") > 0.0);
+    assert!(
+        yaml.contains("K not resolved by this run; at most"),
+        "{yaml}"
+    );
+
+    fails_with(
+        &["export", "kalibr", path_str(&file)],
+        "not the JSON of `gyrocast analyze --json`",
+    );
+}

@@ -459,6 +459,37 @@ async fn every_route_answers_as_documented() {
         404,
         "allan.csv of an unknown axis",
     );
+    // Kalibr's imu.yaml: the largest axis N, converted by hand.
+    let yaml = c
+        .get(
+            "/v1/runs/{id}/imu.yaml",
+            &format!("/v1/runs/{run_id}/imu.yaml?topic=/imu/data_raw"),
+        )
+        .await;
+    expect(&yaml, 200, "imu.yaml");
+    let written = yaml.body["gyroscope_noise_density"].as_f64().unwrap();
+    let largest_n = analysis.body["axes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|a| a["coefficients"]["N"].as_f64())
+        .fold(0.0, f64::max);
+    let by_hand = largest_n * std::f64::consts::PI / 180.0 / 60.0;
+    assert!(
+        (written / by_hand - 1.0).abs() < 1e-6,
+        "{written} vs {by_hand}"
+    );
+    assert_eq!(yaml.body["rostopic"], "/imu/data_raw");
+    assert_eq!(yaml.body["update_rate"], analysis.body["sample_rate_hz"]);
+    expect(
+        &c.get(
+            "/v1/runs/{id}/imu.yaml",
+            &format!("/v1/runs/{run_id}/imu.yaml?topic=a%20b"),
+        )
+        .await,
+        400,
+        "imu.yaml with a bad topic",
+    );
     // ---- charts and the dashboard
     let svg = |a: &Answer, what: &str| {
         expect(a, 200, what);

@@ -233,6 +233,8 @@ pub struct StoredReport {
     #[serde(default)]
     pub method: Option<StoredMethod>,
     #[serde(default)]
+    pub sample_rate_hz: Option<f64>,
+    #[serde(default)]
     pub n_samples: Option<u64>,
     #[serde(default)]
     pub duration_s: Option<f64>,
@@ -275,6 +277,8 @@ impl StoredReport {
 pub struct StoredFit {
     /// Term letter to the reason it is not resolved.
     pub unresolved: BTreeMap<String, String>,
+    /// One-sigma standard errors of the whole-run coefficients.
+    pub std_error: Option<StoredCoefficients>,
 }
 
 /// The whole-run Allan deviation curve, deg/h against s.

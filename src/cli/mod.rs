@@ -5,6 +5,7 @@
 mod analyze;
 mod backup;
 mod error;
+mod export;
 mod forecast;
 mod input;
 mod keys;
@@ -56,6 +57,8 @@ pub enum Command {
     Worker(worker::WorkerArgs),
     /// Copy a SQLite database into an empty PostgreSQL one, then verify counts and a frames checksum.
     MigrateDb(migrate_db::MigrateDbArgs),
+    /// Write a run's noise terms for another tool (Kalibr's imu.yaml).
+    Export(export::ExportArgs),
 }
 
 /// Runs one parsed command line, writing its result to stdout.
@@ -72,6 +75,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::WebhookSecret(args)) => webhook_secret::run(&args),
         Some(Command::MigrateDb(args)) => migrate_db::run(&args),
         Some(Command::Worker(args)) => worker::run(&args),
+        Some(Command::Export(args)) => export::run(&args),
     }
 }
 

@@ -1,4 +1,6 @@
-//! Downloadable representations of API answers. Pure like the analysis
-//! modules: values go in, text comes out; no I/O, no HTTP.
+//! Downloadable representations of API answers and analyses: CSV tables
+//! and Kalibr's imu.yaml. Pure like the analysis modules: values go in,
+//! text comes out; no I/O, no HTTP.
 
 pub mod csv;
+pub mod kalibr;

@@ -8,6 +8,7 @@ use axum::response::{IntoResponse, Response};
 use serde_json::json;
 
 use crate::analysis::AnalysisError;
+use crate::export::kalibr::KalibrError;
 use crate::grey::{GreyError, RequestError};
 use crate::recording::RecordingError;
 use crate::serial::BadSerial;
@@ -223,6 +224,15 @@ impl IntoResponse for ApiError {
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         ApiError::Storage(e)
+    }
+}
+
+impl From<KalibrError> for ApiError {
+    fn from(e: KalibrError) -> Self {
+        match e {
+            KalibrError::BadTopic { .. } => ApiError::param("topic", e.to_string()),
+            KalibrError::NoAxes | KalibrError::NoSampleRate => ApiError::BadData(e.to_string()),
+        }
     }
 }
 

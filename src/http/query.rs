@@ -8,6 +8,7 @@ use super::params::Query;
 use super::problem::ApiError;
 use crate::allan::TauText;
 use crate::chart::Size;
+use crate::export::kalibr::RosTopic;
 use crate::fit::{DEFAULT_TERM, Term};
 use crate::grey::Model;
 use crate::serial::Serial;
@@ -184,6 +185,22 @@ impl EndpointQuery for AllanTableQuery {
     const NAMES: &'static [&'static str] = &["axis"];
     fn read(q: &Query) -> Result<Self, ApiError> {
         Ok(AllanTableQuery { axis: axis(q) })
+    }
+}
+
+/// `GET /v1/runs/{id}/imu.yaml`.
+pub struct KalibrQuery {
+    pub topic: RosTopic,
+}
+
+impl EndpointQuery for KalibrQuery {
+    const NAMES: &'static [&'static str] = &["topic"];
+    fn read(q: &Query) -> Result<Self, ApiError> {
+        let topic = match q.text("topic") {
+            Some(t) => RosTopic::parse(t)?,
+            None => RosTopic::default_imu(),
+        };
+        Ok(KalibrQuery { topic })
     }
 }
 

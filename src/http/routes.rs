@@ -118,6 +118,7 @@ pub fn route_table() -> Vec<Endpoint> {
             Key,
             on(F::GET, runs::allan_table),
         ),
+        get("/v1/runs/{id}/imu.yaml", Key, on(F::GET, runs::kalibr_yaml)),
         get("/v1/runs/{id}/allan.svg", Key, on(F::GET, charts::allan)),
         get("/v1/runs/{id}/frames.svg", Key, on(F::GET, charts::frames)),
         get("/v1/jobs", Key, on(F::GET, jobs::list)),

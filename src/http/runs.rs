@@ -1,5 +1,6 @@
 //! `GET /v1/runs/{id}`, `GET /v1/runs/{id}/analysis`, `GET
-//! /v1/runs/{id}/allan.csv`, `DELETE /v1/runs/{id}`.
+//! /v1/runs/{id}/allan.csv`, `GET /v1/runs/{id}/imu.yaml`, `DELETE
+//! /v1/runs/{id}`.
 
 use axum::Json;
 use axum::extract::{Path, RawQuery, State};
@@ -11,10 +12,10 @@ use super::charts;
 use super::negotiate::{self, Representation};
 use super::params::{PathId, parse_id, rfc3339};
 use super::problem::ApiError;
-use super::query::{AllanTableQuery, EndpointQuery};
+use super::query::{AllanTableQuery, EndpointQuery, KalibrQuery};
 use super::state::AppState;
 use super::views;
-use crate::export::csv;
+use crate::export::{csv, kalibr};
 use crate::service::forecast::refresh_forecasts;
 
 pub async fn get(
@@ -95,6 +96,35 @@ pub async fn allan_table(
     let resp = csv::allan_csv(&tables).into_response();
     let filename = csv::safe_filename(&format!("run-{id}-allan"));
     Ok(negotiate::finish(resp, Representation::Csv, &filename))
+}
+
+/// Kalibr's `imu.yaml` of run `id`: the same file as `gyrocast export
+/// kalibr`.
+pub async fn kalibr_yaml(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> Result<Response, ApiError> {
+    let id = parse_id("id", &id)?;
+    let query = KalibrQuery::parse(raw.as_deref())?;
+    let (serial, report) = charts::analysis_of(&state, id).await?;
+    let source = format!("run {id} of gyro {serial}");
+    let yaml = kalibr::kalibr_yaml(&report, &source, &query.topic)?;
+    let disposition = format!("attachment; filename=\"run-{id}-imu.yaml\"");
+    Ok((
+        [
+            (
+                header::CONTENT_TYPE,
+                HeaderValue::from_static(kalibr::CONTENT_TYPE),
+            ),
+            (
+                header::CONTENT_DISPOSITION,
+                HeaderValue::from_str(&disposition).map_err(|_| ApiError::Internal)?,
+            ),
+        ],
+        yaml,
+    )
+        .into_response())
 }
 
 pub async fn delete(
