@@ -386,6 +386,20 @@ paths:
           schema:
             type: string
             minLength: 1
+        - name: gaps
+          in: query
+          description: |
+            What to do when the CSV's time column has gaps (steps over 1.5
+            sample periods). `refuse` (the default): 422, naming the first
+            gap's sample and time. `split`: each gap-free stretch at least
+            one frame long becomes a run of its own, starting at its own
+            time; the stretches are stored as a batch (202 with
+            `UploadBatchAccepted`, its `dropped` listing the stretches
+            shorter than a frame). A recording without gaps is stored as
+            usual either way.
+          schema:
+            type: string
+            enum: [refuse, split]
         - name: frame_s
           in: query
           description: |
@@ -2084,7 +2098,7 @@ components:
       additionalProperties: false
     UploadBatchAccepted:
       type: object
-      description: A multipart upload. `runs` has one run per part (new or already stored); `jobs` the new jobs and the latest jobs of runs stored before.
+      description: A multipart upload, or one that `gaps=split` cut into stretches. `runs` has one run per part or stretch (new or already stored); `jobs` the new jobs and the latest jobs of runs stored before.
       required: [batch, runs, jobs]
       properties:
         batch:
@@ -2101,6 +2115,22 @@ components:
         jobs:
           type: array
           items: {$ref: '#/components/schemas/Job'}
+        dropped:
+          type: array
+          description: With `gaps=split`, the gap-free stretches left out for being shorter than one frame.
+          items:
+            type: object
+            required: [part, offset_s, n_samples]
+            properties:
+              part:
+                type: [integer, 'null']
+                minimum: 1
+                description: The multipart part (null for a single recording).
+              offset_s:
+                type: number
+                description: Start of the stretch, s after the recording's first sample.
+              n_samples: {type: integer, minimum: 0}
+            additionalProperties: false
       additionalProperties: false
     NothingToReanalyze:
       type: object

@@ -844,3 +844,68 @@ fn export_kalibr_writes_the_largest_axis_in_kalibrs_units() {
         "not the JSON of `gyrocast analyze --json`",
     );
 }
+
+#[test]
+fn gaps_are_refused_by_default_and_split_on_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("gappy.csv");
+    // 100 Hz: 2500 samples, 3 s missing, 2500 samples, 1 s missing, 100
+    // samples (under one 20 s frame).
+    let mut text = String::from("t,x\n");
+    let mut t = 0.0;
+    for i in 0..5100u32 {
+        if i == 2500 {
+            t += 3.0;
+        }
+        if i == 5000 {
+            t += 1.0;
+        }
+        let h = (u64::from(i) ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        text.push_str(&format!("{t:.2},{v}\n"));
+        t += 0.01;
+    }
+    std::fs::write(&file, text).unwrap();
+    let base = [
+        "analyze",
+        path_str(&file),
+        "--input",
+        "rate",
+        "--unit",
+        "deg/s",
+    ];
+    fails_with(
+        &base,
+        "2 gap(s) longer than 1.5 sample periods, the first 3",
+    );
+    fails_with(&base, "after sample 2499 (at 24.99 s)");
+    fails_with(&base, "Give --gaps split");
+    let table = dir.path().join("allan.csv");
+    let mut split = base.to_vec();
+    split.extend(["--gaps", "split", "--curve-csv", path_str(&table)]);
+    let out = json_ok(&split);
+    let stretches = out["stretches"].as_array().unwrap();
+    let offsets: Vec<f64> = stretches
+        .iter()
+        .map(|s| s["offset_s"].as_f64().unwrap())
+        .collect();
+    assert_eq!(offsets.len(), 2);
+    assert!(
+        (offsets[0] - 0.0).abs() < 1e-9 && (offsets[1] - 28.0).abs() < 1e-9,
+        "{offsets:?}"
+    );
+    for s in stretches {
+        assert_eq!(s["report"]["n_samples"], 2500);
+        assert_eq!(
+            s["report"]["axes"][0]["frames"].as_array().unwrap().len(),
+            1
+        );
+    }
+    assert_eq!(out["dropped"][0]["n_samples"], 100);
+    // One table per stretch, numbered.
+    for k in [1, 2] {
+        let t = std::fs::read_to_string(dir.path().join(format!("allan-{k}.csv"))).unwrap();
+        assert!(t.starts_with("axis,tau_s,"), "{t:.40}");
+    }
+    assert!(!table.exists());
+}

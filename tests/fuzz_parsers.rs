@@ -124,6 +124,7 @@ proptest! {
                     kind: InputKind::Rate,
                     unit: Unit::DegPerS,
                     min_samples: 0,
+                    gaps: gyrocast::recording::GapPolicy::Refuse,
                 });
                 if let Err(e) = rec { assert_clear(&e); }
             }

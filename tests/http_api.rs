@@ -15,7 +15,7 @@ use common::TestApp;
 use common::api::{JOB_WAIT, answer, get_checked, get_ok, wait_ok};
 use common::sim::INCREMENT_Q as UPLOAD_Q;
 use reqwest::StatusCode;
-use reqwest::header::HeaderMap;
+use reqwest::header::{HeaderMap, LOCATION};
 use serde_json::Value;
 
 /// Makes each named test `async fn NAME(app: TestApp)` two tests,
@@ -71,6 +71,7 @@ on_both_backends!(
     concurrent_uploads_are_all_accepted,
     a_queued_job_can_be_canceled with |c: &mut gyrocast::server::ServeConfig| c.workers = 1,
     a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes,
+    gaps_are_refused_by_default_and_split_into_runs_on_request,
 );
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -126,6 +127,92 @@ async fn a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes(
     assert_eq!(run["n_samples"], 3000);
     assert_eq!(run["axes"], serde_json::json!(["gx", "gy", "gz"]));
     assert_eq!(run["started_at"], "2026-01-01T00:00:00.5Z");
+    app.stop().await;
+}
+
+/// A logger's CSV with two dropouts: refused by default (422 naming the
+/// gap), and with `gaps=split` stored as a batch of one run per gap-free
+/// stretch, each at its own start, the short tail left out and listed.
+async fn gaps_are_refused_by_default_and_split_into_runs_on_request(app: TestApp) {
+    // 2026-01-01T00:00:00Z, 100 Hz: 2000 samples, 5 s missing, 1500
+    // samples, 1 s missing, 300 samples (under one 10 s frame).
+    let t0 = 1_767_225_600.0;
+    let mut body = String::from("time_s,x\n");
+    let mut t = t0;
+    for i in 0..3800u32 {
+        if i == 2000 {
+            t += 5.0;
+        }
+        if i == 3500 {
+            t += 1.0;
+        }
+        let h = (u64::from(i) ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        body.push_str(&format!("{t:.3},{v}\n"));
+        t += 0.01;
+    }
+    let query = "input=rate&unit=deg/s&frame_s=10";
+    let (status, _, refused) =
+        upload(&app, "GAPPY-1", query, body.clone().into_bytes(), None).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{refused}");
+    let detail = refused["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("2 gap(s)") && detail.contains("after sample 1999"),
+        "{detail}"
+    );
+    assert!(detail.contains("gaps=split"), "{detail}");
+
+    let split = format!("{query}&gaps=split");
+    let (status, headers, created) = upload(&app, "GAPPY-1", &split, body.into_bytes(), None).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{created}");
+    assert!(
+        headers[LOCATION]
+            .to_str()
+            .unwrap()
+            .starts_with("/v1/batches/")
+    );
+    let runs = created["runs"].as_array().unwrap();
+    let starts: Vec<&str> = runs
+        .iter()
+        .map(|r| r["started_at"].as_str().unwrap())
+        .collect();
+    assert_eq!(starts, ["2026-01-01T00:00:00Z", "2026-01-01T00:00:25Z"]);
+    let lens: Vec<i64> = runs
+        .iter()
+        .map(|r| r["n_samples"].as_i64().unwrap())
+        .collect();
+    assert_eq!(lens, [2000, 1500]);
+    let dropped = created["dropped"].as_array().unwrap();
+    assert_eq!(dropped.len(), 1, "{created}");
+    assert_eq!(dropped[0]["n_samples"], 300);
+    assert!((dropped[0]["offset_s"].as_f64().unwrap() - 41.0).abs() < 1e-6);
+    wait_batch(&app, created["batch"]["id"].as_i64().unwrap()).await;
+    // Frames of 10 s: 2 in the first run, 1 in the second, and the
+    // history's points at the stretches' own times (none inside a gap).
+    for (run, frames) in runs.iter().zip([2, 1]) {
+        let id = run["id"].as_i64().unwrap();
+        let a = get_ok(
+            &app,
+            "/v1/runs/{id}/analysis",
+            &format!("/v1/runs/{id}/analysis"),
+        )
+        .await;
+        assert_eq!(a["axes"][0]["frames"].as_array().unwrap().len(), frames);
+    }
+    let h = history(&app, "GAPPY-1", "x", "N").await;
+    let times: Vec<&str> = h["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["t"].as_str().unwrap())
+        .collect();
+    let frame_centres = [
+        "2026-01-01T00:00:05Z",
+        "2026-01-01T00:00:15Z",
+        "2026-01-01T00:00:30Z",
+    ];
+    assert!(times.iter().all(|t| frame_centres.contains(t)), "{times:?}");
+    assert!(times.contains(&"2026-01-01T00:00:30Z"), "{times:?}");
     app.stop().await;
 }
 

@@ -10,7 +10,9 @@ use crate::allan::{Deviation, TauSpec};
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
 use crate::export::csv;
-use crate::recording::{ColumnChoice, Format, InputKind, Recording, RecordingOptions, Unit};
+use crate::recording::{
+    ColumnChoice, Format, GapPolicy, InputKind, Recording, RecordingOptions, Unit, split_at_gaps,
+};
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
@@ -75,6 +77,14 @@ pub struct AnalyzeArgs {
     /// totdev. The fit always uses oadev.
     #[arg(long, value_parser = parse_deviation)]
     pub deviation: Option<Deviation>,
+    /// A time column with gaps (steps over 1.5 sample periods): refuse the
+    /// file, or split it and analyse each gap-free stretch as a recording
+    /// of its own (stretches shorter than one frame are left out). With
+    /// split, the JSON is {"stretches": [{"offset_s", "report"}],
+    /// "dropped": [...]}, and --plot and --curve-csv write one file per
+    /// stretch, numbered FILE-1, FILE-2, ...
+    #[arg(long, value_parser = parse_gaps, default_value = "refuse")]
+    pub gaps: GapPolicy,
     /// Print the full report as JSON, also on a terminal (a pipe always
     /// gets JSON; a terminal otherwise gets a short table).
     #[arg(long)]
@@ -89,6 +99,11 @@ fn parse_noise_types(s: &str) -> Result<NoiseTypes, String> {
 fn parse_deviation(s: &str) -> Result<Deviation, String> {
     s.parse()
         .map_err(|e: crate::allan::UnknownDeviation| e.to_string())
+}
+
+fn parse_gaps(s: &str) -> Result<GapPolicy, String> {
+    s.parse()
+        .map_err(|e: crate::recording::RecordingError| e.to_string())
 }
 
 fn parse_kind(s: &str) -> Result<InputKind, String> {
@@ -127,6 +142,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         kind: args.kind,
         unit: args.unit,
         min_samples: 0,
+        gaps: args.gaps,
     };
     crate::recording::units::check_unit_for_kind(args.kind, args.unit)?;
     let columns = ColumnChoice {
@@ -155,12 +171,83 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         deviation: args.deviation,
         ..AnalysisParams::default()
     };
+    let json = args.json || !std::io::stdout().is_terminal();
+    if args.gaps == GapPolicy::Refuse {
+        let report = analyze_one(&rec, &params)?;
+        write_outputs(args, &report, None)?;
+        return if json {
+            print_json(&report)
+        } else {
+            print!(
+                "{}",
+                summary::summary(&args.file.display().to_string(), &report)
+            );
+            Ok(())
+        };
+    }
+    // One frame is the shortest stretch worth analysing.
+    let frame_samples = (params.frame_s * rec.sample_rate_hz).ceil() as usize;
+    let (stretches, dropped) = split_at_gaps(rec, frame_samples);
+    if stretches.is_empty() {
+        return Err(CliError::Flag {
+            flag: "gaps",
+            message: format!(
+                "no gap-free stretch of {} is as long as one {} s frame",
+                args.file.display(),
+                params.frame_s
+            ),
+        });
+    }
+    let several = stretches.len() > 1;
+    let mut reports = Vec::with_capacity(stretches.len());
+    for (k, stretch) in stretches.iter().enumerate() {
+        let report = analyze_one(&stretch.rec, &params)?;
+        write_outputs(args, &report, several.then_some(k + 1))?;
+        reports.push(serde_json::json!({"offset_s": stretch.offset_s, "report": report}));
+        if !json {
+            let name = format!(
+                "{} (stretch {} of {}, from {} s)",
+                args.file.display(),
+                k + 1,
+                stretches.len(),
+                stretch.offset_s
+            );
+            print!("{}", summary::summary(&name, &report));
+        }
+    }
+    if json {
+        return print_json(&serde_json::json!({"stretches": reports, "dropped": dropped}));
+    }
+    for d in &dropped {
+        println!(
+            "left out: a stretch of {} samples from {} s, shorter than one frame",
+            d.n_samples, d.offset_s
+        );
+    }
+    Ok(())
+}
+
+fn analyze_one(rec: &Recording, params: &AnalysisParams) -> Result<AnalysisReport, CliError> {
     let bar = progress::bar(progress::FRACTION_STEPS, "analyzing");
-    let report = analysis::analyze(&rec, &params, &|f| progress::set_fraction(&bar, f));
+    let report = analysis::analyze(rec, params, &|f| progress::set_fraction(&bar, f));
     bar.finish_and_clear();
-    let report = report?;
+    Ok(report?)
+}
+
+/// The files of `--plot` and `--curve-csv`, numbered `-k` for stretch k
+/// of a split recording.
+fn write_outputs(
+    args: &AnalyzeArgs,
+    report: &AnalysisReport,
+    stretch: Option<usize>,
+) -> Result<(), CliError> {
     if let Some(out) = &args.plot {
-        write_plot(out, args.plot_axis.as_deref(), &args.file, &report)?;
+        write_plot(
+            &numbered(out, stretch),
+            args.plot_axis.as_deref(),
+            &args.file,
+            report,
+        )?;
     }
     if let Some(out) = &args.curve_csv {
         let tables: Vec<csv::AllanTable> = report
@@ -171,16 +258,25 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
                 None => csv::AllanTable::of_curve(&a.name, &a.allan),
             })
             .collect();
-        write_file(out, csv::allan_csv(&tables))?;
+        write_file(&numbered(out, stretch), csv::allan_csv(&tables))?;
     }
-    if args.json || !std::io::stdout().is_terminal() {
-        return print_json(&report);
-    }
-    print!(
-        "{}",
-        summary::summary(&args.file.display().to_string(), &report)
-    );
     Ok(())
+}
+
+/// `dir/name.ext` as `dir/name-k.ext` for stretch k.
+fn numbered(path: &Path, stretch: Option<usize>) -> PathBuf {
+    let Some(k) = stretch else {
+        return path.to_path_buf();
+    };
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}-{k}.{}", ext.to_string_lossy()),
+        None => format!("{stem}-{k}"),
+    };
+    path.with_file_name(name)
 }
 
 fn write_file(out: &Path, text: String) -> Result<(), CliError> {

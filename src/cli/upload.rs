@@ -56,6 +56,10 @@ pub struct UploadArgs {
     /// The CSV columns that are gyro axes, e.g. gx,gy,gz.
     #[arg(long)]
     pub columns: Option<String>,
+    /// refuse (the default) or split a time column with gaps; split
+    /// stores each gap-free stretch as a run of its own, as a batch.
+    #[arg(long)]
+    pub gaps: Option<String>,
     /// Frame length of the dynamic Allan variance, s.
     #[arg(long)]
     pub frame_s: Option<String>,
@@ -91,6 +95,7 @@ impl UploadArgs {
             ("scale", &self.scale),
             ("time_column", &self.time_column),
             ("columns", &self.columns),
+            ("gaps", &self.gaps),
             ("frame_s", &self.frame_s),
             ("label", &self.label),
         ] {
@@ -142,28 +147,47 @@ async fn upload(args: &UploadArgs) -> Result<(), CliError> {
     if !args.wait {
         return print_json(&answer);
     }
-    let Some(job_id) = answer["job"]["id"].as_i64() else {
+    // One job, or with --gaps split a batch's jobs, one per stretch.
+    let batch = answer["job"].is_null() && answer["jobs"].is_array();
+    let ids: Vec<i64> = if batch {
+        answer["jobs"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|j| j["id"].as_i64())
+            .collect()
+    } else {
+        answer["job"]["id"].as_i64().into_iter().collect()
+    };
+    if ids.is_empty() {
         return Err(CliError::Remote(
             "the server's answer names no job to wait for".into(),
         ));
-    };
-    let job = wait_job(&client, &base, args.key.as_deref(), job_id).await?;
-    // One document: the upload's answer with its job as it ended.
-    let status = job["status"].as_str().map(str::to_string);
-    let detail = job["error"]["detail"]
-        .as_str()
-        .map(|d| format!(": {d}"))
-        .unwrap_or_default();
-    answer["job"] = job;
-    print_json(&answer)?;
-    match status.as_deref() {
-        Some("succeeded") => Ok(()),
-        other => Err(CliError::JobFailed {
-            id: job_id,
-            status: other.unwrap_or("unknown").to_string(),
-            detail,
-        }),
     }
+    let mut jobs = Vec::with_capacity(ids.len());
+    for &id in &ids {
+        jobs.push(wait_job(&client, &base, args.key.as_deref(), id).await?);
+    }
+    let failed = ids
+        .iter()
+        .zip(&jobs)
+        .find(|(_, j)| j["status"].as_str() != Some("succeeded"))
+        .map(|(&id, j)| CliError::JobFailed {
+            id,
+            status: j["status"].as_str().unwrap_or("unknown").to_string(),
+            detail: j["error"]["detail"]
+                .as_str()
+                .map(|d| format!(": {d}"))
+                .unwrap_or_default(),
+        });
+    // One document: the upload's answer with its jobs as they ended.
+    if batch {
+        answer["jobs"] = Value::Array(jobs);
+    } else if let Some(job) = jobs.pop() {
+        answer["job"] = job;
+    }
+    print_json(&answer)?;
+    failed.map_or(Ok(()), Err)
 }
 
 /// Polls `GET /v1/jobs/{id}` until the job is final, showing its progress.

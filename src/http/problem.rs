@@ -256,6 +256,7 @@ impl From<RecordingError> for ApiError {
             RecordingError::BadAxisCount { .. } => ApiError::param("axes", e.to_string()),
             RecordingError::UnknownColumn { .. } => ApiError::BadData(format!("parameter {e}")),
             RecordingError::ColumnsNeedCsv { .. } => ApiError::param("columns", e.to_string()),
+            RecordingError::UnknownGapPolicy(_) => ApiError::param("gaps", e.to_string()),
             RecordingError::NoSampleRate => ApiError::param(
                 "sample_rate_hz",
                 "is required (Hz) unless the CSV has a time column to measure it from",
@@ -303,7 +304,9 @@ impl From<ServiceError> for ApiError {
             },
             ServiceError::Frames(a) => a.into(),
             ServiceError::Recording(r) => r.into(),
-            ServiceError::EmptyBody => ApiError::BadData(e.to_string()),
+            ServiceError::EmptyBody | ServiceError::NoStretch { .. } => {
+                ApiError::BadData(e.to_string())
+            }
             ServiceError::QueueFull(q) => q.into(),
             ServiceError::TaskFailed | ServiceError::Encoding { .. } => ApiError::Internal,
         }

@@ -175,6 +175,7 @@ mod tests {
                 kind,
                 unit,
                 min_samples: 0,
+                gaps: crate::recording::GapPolicy::Refuse,
             },
         )
         .unwrap();

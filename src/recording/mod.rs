@@ -12,6 +12,7 @@ mod binary;
 mod columns;
 mod csv;
 mod encode;
+mod gaps;
 mod parser;
 mod signal;
 pub mod units;
@@ -22,12 +23,28 @@ pub use binary::{BinaryFormat, BinaryParser};
 pub use columns::ColumnChoice;
 pub use csv::CsvParser;
 pub use encode::{EncodeOptions, encode};
+pub use gaps::{Dropped, GapPolicy, Stretch, split_at_gaps};
 pub use parser::{Parser, parse_bytes};
 pub use signal::{
     Axis, Gap, MIN_SAMPLES, RateSource, Recording, RecordingOptions, Signal, Table, TimingReport,
     check_sample_rate,
 };
 pub use units::{InputKind, Unit};
+
+/// A time in seconds to 6 significant digits, without float noise
+/// (3.0000000000000018 reads 3).
+fn seconds(s: f64) -> String {
+    if s == 0.0 || !s.is_finite() {
+        return s.to_string();
+    }
+    let digits = (5 - s.abs().log10().floor() as i32).max(0) as usize;
+    let text = format!("{s:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
 
 fn quoted_list(names: &[String]) -> String {
     names
@@ -185,4 +202,17 @@ pub enum RecordingError {
         "no sample rate: give it (--rate, or sample_rate_hz in an upload), or send a CSV with a time column to measure it from"
     )]
     NoSampleRate,
+    #[error("unknown gap policy {0:?}; expected refuse or split")]
+    UnknownGapPolicy(String),
+    #[error(
+        "the time column has {count} gap(s) longer than 1.5 sample periods, the first {length} s long after sample {after_sample} (at {at} s); an Allan variance across a gap mixes samples that are not one period apart. Give --gaps split (gaps=split in an upload) to analyse each gap-free stretch as a run of its own",
+        length = seconds(*.length_s),
+        at = seconds(*.after_s)
+    )]
+    Gaps {
+        count: usize,
+        after_sample: usize,
+        after_s: f64,
+        length_s: f64,
+    },
 }

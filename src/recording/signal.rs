@@ -5,6 +5,7 @@
 use serde::Serialize;
 
 use super::RecordingError;
+use super::gaps::GapPolicy;
 use super::units::{InputKind, Unit, check_unit_for_kind};
 
 /// Columns as parsed, in the file's units, before any conversion.
@@ -86,6 +87,8 @@ const UNIX_TIME_RANGE_S: std::ops::Range<f64> = 1e8..1e10;
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Gap {
+    /// Index of the last sample before the gap (0 is the first).
+    pub after_sample: usize,
     /// Time of the last sample before the gap, s after the first sample.
     pub after_s: f64,
     /// Length of the gap, s.
@@ -101,6 +104,9 @@ pub struct RecordingOptions {
     pub unit: Unit,
     /// Fewest samples per axis accepted.
     pub min_samples: usize,
+    /// Whether a time column with gaps is refused, or the recording kept
+    /// for [`split_at_gaps`](super::gaps::split_at_gaps).
+    pub gaps: GapPolicy,
 }
 
 /// A validated recording in the internal scale.
@@ -146,6 +152,17 @@ impl Recording {
             .as_deref()
             .map(|t| check_timing(t, table.time_origin_s, declared))
             .transpose()?;
+        if let Some(t) = &timing
+            && opts.gaps == GapPolicy::Refuse
+            && let Some(first) = t.gaps.first()
+        {
+            return Err(RecordingError::Gaps {
+                count: t.gaps.len(),
+                after_sample: first.after_sample,
+                after_s: first.after_s,
+                length_s: first.length_s,
+            });
+        }
         let fs = declared
             .or(timing.as_ref().map(|t| t.measured_rate_hz))
             .ok_or(RecordingError::NoSampleRate)?;
@@ -183,6 +200,16 @@ impl Recording {
 
     pub fn duration_s(&self) -> f64 {
         self.n_samples() as f64 / self.sample_rate_hz
+    }
+
+    /// Time from the first sample to the end of the last, s: the duration
+    /// plus the time column's gaps.
+    pub fn span_s(&self) -> f64 {
+        let gaps: f64 = self
+            .timing
+            .as_ref()
+            .map_or(0.0, |t| t.gaps.iter().map(|g| g.length_s).sum());
+        self.duration_s() + gaps
     }
 
     /// When the recording started, as its time column says (Unix time,
@@ -231,8 +258,10 @@ fn check_timing(
     };
     let gaps: Vec<Gap> = t
         .windows(2)
-        .filter(|w| w[1] - w[0] > 1.5 * period)
-        .map(|w| Gap {
+        .enumerate()
+        .filter(|(_, w)| w[1] - w[0] > 1.5 * period)
+        .map(|(i, w)| Gap {
+            after_sample: i,
             after_s: w[0],
             length_s: w[1] - w[0] - period,
         })
@@ -287,6 +316,7 @@ mod tests {
             kind,
             unit,
             min_samples: 0,
+            gaps: crate::recording::GapPolicy::Refuse,
         }
     }
 
@@ -308,15 +338,32 @@ mod tests {
         for v in t.iter_mut().skip(10) {
             *v += 0.05;
         }
-        let r = Recording::from_table(
+        // Refused by default, with where the gap is.
+        let err = Recording::from_table(
             table(vec![1.0; 20], Some(t.clone())),
             &opts(InputKind::Rate, Unit::DegPerS),
         )
-        .unwrap();
+        .unwrap_err();
+        assert!(
+            matches!(
+                err,
+                RecordingError::Gaps {
+                    count: 1,
+                    after_sample: 9,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(err.to_string().contains("--gaps split"), "{err}");
+        let mut split = opts(InputKind::Rate, Unit::DegPerS);
+        split.gaps = GapPolicy::Split;
+        let r = Recording::from_table(table(vec![1.0; 20], Some(t.clone())), &split).unwrap();
         let timing = r.timing.unwrap();
         assert_eq!(timing.gaps.len(), 1);
+        assert_eq!(timing.gaps[0].after_sample, 9);
         assert!((timing.gaps[0].length_s - 0.05).abs() < 1e-9);
-        let mut o = opts(InputKind::Rate, Unit::DegPerS);
+        let mut o = split;
         o.sample_rate_hz = Some(200.0);
         let err = Recording::from_table(table(vec![1.0; 20], Some(t)), &o).unwrap_err();
         assert!(matches!(err, RecordingError::RateMismatch { .. }), "{err}");
@@ -326,6 +373,7 @@ mod tests {
     fn without_a_declared_rate_the_time_column_gives_it() {
         let mut o = opts(InputKind::Increment, Unit::Arcsec);
         o.sample_rate_hz = None;
+        o.gaps = GapPolicy::Split;
         // A column printed to the microsecond at 250 Hz, from a Unix time:
         // every step rounds, the mean over the record does not.
         let t: Vec<f64> = (0..1000)

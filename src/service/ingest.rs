@@ -11,7 +11,8 @@ use tokio::sync::mpsc;
 use crate::analysis;
 use crate::job::JobParams;
 use crate::recording::{
-    ColumnChoice, Format, InputKind, Parser, Recording, RecordingOptions, Unit,
+    ColumnChoice, Dropped, Format, GapPolicy, InputKind, Parser, Recording, RecordingOptions, Unit,
+    split_at_gaps,
 };
 use crate::serial::Serial;
 use crate::storage::{NewRun, Store, UploadOutcome, encode_samples};
@@ -31,6 +32,8 @@ pub struct UploadSpec {
     pub scale: f64,
     /// The CSV columns read as time and axes.
     pub columns: ColumnChoice,
+    /// Whether a time column with gaps is refused or split into runs.
+    pub gaps: GapPolicy,
     pub frame_s: f64,
     /// The run's start as the caller gave it; `None` takes it from an
     /// absolute time column, else the time of the upload.
@@ -63,6 +66,9 @@ impl UploadSpec {
         if let Some(axes) = &self.columns.axes {
             text.push_str(&format!(";columns={axes:?}"));
         }
+        if self.gaps != GapPolicy::default() {
+            text.push_str(&format!(";gaps={}", self.gaps.as_str()));
+        }
         text
     }
 }
@@ -78,34 +84,92 @@ pub struct Parsed {
 }
 
 impl Parsed {
-    /// The run to store, starting at `started_us`.
-    pub fn into_new_run(
+    /// The runs to store: the recording, or with `gaps=split` each of its
+    /// gap-free stretches at least one frame long, starting where its
+    /// samples did (the stretches of the recording placed by `clock`).
+    /// Returns the stretches left out with them.
+    pub fn into_new_runs(
         self,
         serial: &Serial,
         spec: &UploadSpec,
         format: Format,
-        started_us: i64,
+        clock: &mut PartClock,
         idempotency_key: Option<String>,
-    ) -> NewRun {
-        NewRun {
-            serial: serial.to_string(),
-            sha256: self.sha256,
-            idempotency_key,
-            label: spec.label.clone(),
-            sample_rate_hz: self.rec.sample_rate_hz,
-            n_samples: self.rec.n_samples() as i64,
-            axes: self.rec.axes.iter().map(|a| a.name.clone()).collect(),
-            input_kind: spec.kind,
-            unit: spec.unit,
-            format,
-            scale: spec.scale,
-            signal: self.rec.signal,
-            samples: encode_samples(&self.rec.axes),
-            body_bytes: self.body_bytes as i64,
-            started_us,
-            callback_url: spec.callback_url.clone(),
+    ) -> Result<(Vec<NewRun>, Vec<Dropped>), ServiceError> {
+        let start = clock.place(&self.rec);
+        let has_gaps = self.rec.timing.as_ref().is_some_and(|t| !t.gaps.is_empty());
+        if !has_gaps {
+            let run = new_run(&self.rec, serial, spec, format, start, idempotency_key);
+            return Ok((
+                vec![NewRun {
+                    sha256: self.sha256,
+                    body_bytes: self.body_bytes as i64,
+                    ..run
+                }],
+                Vec::new(),
+            ));
         }
+        let n_total = self.rec.n_samples().max(1);
+        let frame_samples = (spec.frame_s * self.rec.sample_rate_hz).ceil() as usize;
+        let (stretches, dropped) = split_at_gaps(self.rec, frame_samples);
+        if stretches.is_empty() {
+            return Err(ServiceError::NoStretch {
+                frame_s: spec.frame_s,
+            });
+        }
+        let runs = stretches
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let key = part_key(idempotency_key.as_deref(), k + 1);
+                let offset_us = (s.offset_s * 1e6).round() as i64;
+                let run = new_run(&s.rec, serial, spec, format, start + offset_us, key);
+                let share = self.body_bytes * s.rec.n_samples() as u64 / n_total as u64;
+                NewRun {
+                    sha256: hex_sha256(format!("{}#stretch{}", self.sha256, k + 1).as_bytes()),
+                    body_bytes: share as i64,
+                    ..run
+                }
+            })
+            .collect();
+        Ok((runs, dropped))
     }
+}
+
+/// The run of `rec`, without its hash and size.
+fn new_run(
+    rec: &Recording,
+    serial: &Serial,
+    spec: &UploadSpec,
+    format: Format,
+    started_us: i64,
+    idempotency_key: Option<String>,
+) -> NewRun {
+    NewRun {
+        serial: serial.to_string(),
+        sha256: String::new(),
+        idempotency_key,
+        label: spec.label.clone(),
+        sample_rate_hz: rec.sample_rate_hz,
+        n_samples: rec.n_samples() as i64,
+        axes: rec.axes.iter().map(|a| a.name.clone()).collect(),
+        input_kind: spec.kind,
+        unit: spec.unit,
+        format,
+        scale: spec.scale,
+        signal: rec.signal,
+        samples: encode_samples(&rec.axes),
+        body_bytes: 0,
+        started_us,
+        callback_url: spec.callback_url.clone(),
+    }
+}
+
+fn hex_sha256(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// When uploaded recordings started. A `started_at` the caller gave wins:
@@ -134,7 +198,7 @@ impl PartClock {
             Some(t) if !self.given => t,
             _ => self.next_us,
         };
-        self.next_us = start + (rec.duration_s() * 1e6).round() as i64;
+        self.next_us = start + (rec.span_s() * 1e6).round() as i64;
         start
     }
 }
@@ -203,6 +267,7 @@ fn parse_blocking(
             kind: spec.kind,
             unit: spec.unit,
             min_samples: 0,
+            gaps: spec.gaps,
         },
     )?;
     analysis::layout(
@@ -253,6 +318,7 @@ pub async fn store_batch(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recording::RecordingError;
 
     fn spec() -> UploadSpec {
         UploadSpec {
@@ -263,11 +329,69 @@ mod tests {
             axes: 1,
             scale: 1.0,
             columns: ColumnChoice::default(),
+            gaps: GapPolicy::Refuse,
             frame_s: 1.0,
             started_us: Some(0),
             label: None,
             callback_url: None,
         }
+    }
+
+    #[tokio::test]
+    async fn gaps_are_refused_by_default_and_split_into_runs_on_request() {
+        // 100 Hz, 300 samples, then 2 s missing, 500 samples, 0.5 s
+        // missing, 50 samples (under one 1 s frame).
+        let mut text = String::from("t,x\n");
+        let mut t = 0.0;
+        for i in 0..850 {
+            if i == 300 {
+                t += 2.0;
+            }
+            if i == 800 {
+                t += 0.5;
+            }
+            text.push_str(&format!("{t:.2},{}\n", (i % 7) as f64));
+            t += 0.01;
+        }
+        let refused = parse_text(&spec(), &[&text]).await.unwrap_err();
+        assert!(
+            matches!(
+                refused,
+                ServiceError::Recording(RecordingError::Gaps {
+                    count: 2,
+                    after_sample: 299,
+                    ..
+                })
+            ),
+            "{refused}"
+        );
+        let split = UploadSpec {
+            gaps: GapPolicy::Split,
+            ..spec()
+        };
+        let parsed = parse_text(&split, &[&text]).await.unwrap();
+        let sha = parsed.sha256.clone();
+        assert_ne!(sha, parse_text(&spec(), &[&csv(850)]).await.unwrap().sha256);
+        let serial: Serial = "SN-1".parse().unwrap();
+        let mut clock = PartClock::new(Some(1_000_000), 0);
+        let (runs, dropped) = parsed
+            .into_new_runs(&serial, &split, Format::Csv, &mut clock, Some("k".into()))
+            .unwrap();
+        let starts: Vec<i64> = runs.iter().map(|r| r.started_us).collect();
+        assert_eq!(starts, [1_000_000, 6_000_000]);
+        let lens: Vec<i64> = runs.iter().map(|r| r.n_samples).collect();
+        assert_eq!(lens, [300, 500]);
+        let keys: Vec<Option<String>> = runs.iter().map(|r| r.idempotency_key.clone()).collect();
+        assert_eq!(keys, [Some("k#1".to_string()), Some("k#2".to_string())]);
+        assert_ne!(runs[0].sha256, runs[1].sha256);
+        assert!(runs.iter().all(|r| r.sha256 != sha && r.sha256.len() == 64));
+        assert_eq!(dropped.len(), 1);
+        assert_eq!(dropped[0].n_samples, 50);
+        assert!(
+            (dropped[0].offset_s - 10.5).abs() < 1e-9,
+            "{:?}",
+            dropped[0]
+        );
     }
 
     async fn parse_text(spec: &UploadSpec, chunks: &[&str]) -> Result<Parsed, ServiceError> {

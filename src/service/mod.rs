@@ -71,6 +71,11 @@ pub enum ServiceError {
     /// The upload's body holds no bytes.
     #[error("the body is empty")]
     EmptyBody,
+    /// `gaps=split` left no stretch long enough for one frame.
+    #[error(
+        "parameter gaps: no gap-free stretch of the recording is as long as one {frame_s} s frame"
+    )]
+    NoStretch { frame_s: f64 },
     #[error(
         "the queue holds {} jobs (limit {}) and the request would add {}",
         .0.depth, .0.limit, .0.adding

@@ -16,7 +16,7 @@ use super::super::views;
 use super::refusal;
 use super::spec::format_for;
 use super::stream::parse_stream;
-use crate::recording::Format;
+use crate::recording::{Dropped, Format, GapPolicy};
 use crate::serial::Serial;
 use crate::service::ingest::{self, PartClock, UploadSpec};
 use crate::storage::{NewRun, UploadOutcome, now_us};
@@ -30,6 +30,7 @@ pub async fn upload_batch(
 ) -> Result<Response, ApiError> {
     let limit = state.limits.max_body_bytes;
     let mut runs: Vec<NewRun> = Vec::new();
+    let mut dropped = Vec::new();
     let mut total = 0u64;
     let mut index = 0usize;
     let mut clock = PartClock::new(spec.started_us, now_us());
@@ -70,13 +71,27 @@ pub async fn upload_batch(
                 });
             }
         };
-        let start = clock.place(&parsed.rec);
         let key = ingest::part_key(idempotency_key.as_deref(), index);
-        runs.push(parsed.into_new_run(&serial, &spec, format, start, key));
+        let (part_runs, part_dropped) = parsed
+            .into_new_runs(&serial, &spec, format, &mut clock, key)
+            .map_err(|e| ApiError::BadData(format!("part {index}: {e}")))?;
+        runs.extend(part_runs);
+        dropped.extend(part_dropped.into_iter().map(|d| (Some(index), d)));
     }
     if runs.is_empty() {
         return Err(ApiError::BadData("the multipart body has no parts".into()));
     }
+    store_as_batch(state, runs, dropped, &spec).await
+}
+
+/// Stores `runs` as one batch and answers with it, and with the stretches
+/// `gaps=split` left out (`part` is the multipart part, if any).
+pub(super) async fn store_as_batch(
+    state: AppState,
+    runs: Vec<NewRun>,
+    dropped: Vec<(Option<usize>, Dropped)>,
+    spec: &UploadSpec,
+) -> Result<Response, ApiError> {
     let (batch_id, outcomes) = ingest::store_batch(
         &state.store,
         &runs,
@@ -105,7 +120,16 @@ pub async fn upload_batch(
         }
     }
     state.wake.notify_waiters();
-    let body = axum::Json(json!({"batch": {"id": batch_id}, "runs": out_runs, "jobs": out_jobs}));
+    let mut body = json!({"batch": {"id": batch_id}, "runs": out_runs, "jobs": out_jobs});
+    if spec.gaps == GapPolicy::Split {
+        body["dropped"] = dropped
+            .iter()
+            .map(
+                |(part, d)| json!({"part": part, "offset_s": d.offset_s, "n_samples": d.n_samples}),
+            )
+            .collect();
+    }
+    let body = axum::Json(body);
     // Every part stored already: no new batch, so nothing to point at.
     Ok(match batch_id {
         Some(b) => (

@@ -91,8 +91,15 @@ pub async fn upload(
     let mut body = req.into_body();
     let mut seen = 0u64;
     let parsed = stream::parse_stream(&mut body, &spec, format, &mut seen, limit).await?;
-    let start = PartClock::new(spec.started_us, now_us()).place(&parsed.rec);
-    let new_run = parsed.into_new_run(&serial, &spec, format, start, idempotency_key);
+    let mut clock = PartClock::new(spec.started_us, now_us());
+    let (mut runs, dropped) =
+        parsed.into_new_runs(&serial, &spec, format, &mut clock, idempotency_key)?;
+    if runs.len() > 1 || !dropped.is_empty() {
+        // gaps=split cut the recording: its stretches are a batch.
+        let dropped = dropped.into_iter().map(|d| (None, d)).collect();
+        return batch::store_as_batch(state, runs, dropped, &spec).await;
+    }
+    let new_run = runs.pop().ok_or(ApiError::Internal)?;
     let outcome = ingest::store_run(
         &state.store,
         &new_run,

@@ -9,7 +9,7 @@ use super::super::params::Query;
 use super::super::problem::ApiError;
 use super::super::query::EndpointQuery;
 use crate::analysis;
-use crate::recording::{ColumnChoice, Format, InputKind, RecordingError, Unit};
+use crate::recording::{ColumnChoice, Format, GapPolicy, InputKind, RecordingError, Unit};
 use crate::serial::Serial;
 use crate::service::ingest::UploadSpec;
 
@@ -25,6 +25,7 @@ impl EndpointQuery for UploadSpec {
         "scale",
         "time_column",
         "columns",
+        "gaps",
         "frame_s",
         "started_at",
         "label",
@@ -52,6 +53,11 @@ impl EndpointQuery for UploadSpec {
                 })
                 .transpose()?,
         };
+        let gaps = q
+            .text("gaps")
+            .map(str::parse::<GapPolicy>)
+            .transpose()?
+            .unwrap_or_default();
         let frame_s = q.positive("frame_s")?.unwrap_or(analysis::DEFAULT_FRAME_S);
         let started_us = q.time_us("started_at")?;
         let label = q.text("label").map(str::to_string);
@@ -84,6 +90,7 @@ impl EndpointQuery for UploadSpec {
             axes,
             scale,
             columns,
+            gaps,
             frame_s,
             started_us,
             label,
