@@ -118,9 +118,7 @@ fn a_logger_csv_gives_its_rate_from_the_time_column_and_its_axes_by_name() {
     let file = dir.path().join("log.csv");
     let mut text = String::from("Time (s),gx,gy,gz,temp\n");
     for i in 0..6000 {
-        // A hash of i: noise without a period.
-        let h = (i as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let v = hashed_noise(i as u64);
         text.push_str(&format!(
             "{:.3},{v},{},{},21.{}\n",
             f64::from(i) * 0.01,
@@ -654,23 +652,14 @@ fn deviation_prints_the_chosen_deviation_beside_the_fit_and_as_a_table() {
     let file = dir.path().join("ramp.f64le");
     // A rate ramp of 200 deg/h^2 on white noise, written in deg/h (the
     // internal unit, so the file's values are the analysed ones).
-    json_ok(&[
-        "simulate",
-        "--out",
-        path_str(&file),
-        "--rate",
+    simulate(
+        &file,
         "50",
-        "--duration-s",
         "1800",
-        "--axes",
-        "x",
-        "--n",
-        "0.05",
-        "--r",
-        "200",
-        "--unit",
-        "deg/h",
-    ]);
+        &[
+            "--axes", "x", "--n", "0.05", "--r", "200", "--unit", "deg/h",
+        ],
+    );
     let table_path = dir.path().join("ohdev.csv");
     let analyze = |extra: &[&str]| {
         let mut a = vec![
@@ -766,21 +755,12 @@ fn deviation_prints_the_chosen_deviation_beside_the_fit_and_as_a_table() {
 fn export_kalibr_writes_the_largest_axis_in_kalibrs_units() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("run.f64le");
-    json_ok(&[
-        "simulate",
-        "--out",
-        path_str(&file),
-        "--rate",
+    simulate(
+        &file,
         "100",
-        "--duration-s",
         "600",
-        "--axes",
-        "x,y",
-        "--n",
-        "0.1",
-        "--seed",
-        "3",
-    ]);
+        &["--axes", "x,y", "--n", "0.1", "--seed", "3"],
+    );
     let out = gyrocast(&[
         "analyze",
         path_str(&file),
@@ -860,8 +840,7 @@ fn gaps_are_refused_by_default_and_split_on_request() {
         if i == 5000 {
             t += 1.0;
         }
-        let h = (u64::from(i) ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let v = hashed_noise(u64::from(i));
         text.push_str(&format!("{t:.2},{v}\n"));
         t += 0.01;
     }
@@ -908,4 +887,26 @@ fn gaps_are_refused_by_default_and_split_on_request() {
         assert!(t.starts_with("axis,tau_s,"), "{t:.40}");
     }
     assert!(!table.exists());
+}
+
+/// A hash of `i` in [-0.5, 0.5): noise without a period, the same in
+/// every run.
+fn hashed_noise(i: u64) -> f64 {
+    let h = (i ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}
+
+/// `gyrocast simulate --out FILE --rate HZ --duration-s S` with `extra`.
+fn simulate(file: &Path, rate: &str, duration_s: &str, extra: &[&str]) -> Value {
+    let mut args = vec![
+        "simulate",
+        "--out",
+        path_str(file),
+        "--rate",
+        rate,
+        "--duration-s",
+        duration_s,
+    ];
+    args.extend_from_slice(extra);
+    json_ok(&args)
 }

@@ -108,9 +108,7 @@ async fn a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes(
     let t0 = 1_767_225_600.5;
     let mut body = String::from("Time (s),gx,gy,gz,temp\n");
     for i in 0..3000 {
-        // A hash of i: noise without a period.
-        let h = (i as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let v = hashed_noise(i as u64);
         body.push_str(&format!(
             "{:.6},{v},{},{},21.{}\n",
             t0 + f64::from(i) * 0.01,
@@ -146,8 +144,7 @@ async fn gaps_are_refused_by_default_and_split_into_runs_on_request(app: TestApp
         if i == 3500 {
             t += 1.0;
         }
-        let h = (u64::from(i) ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        let v = (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let v = hashed_noise(u64::from(i));
         body.push_str(&format!("{t:.3},{v}\n"));
         t += 0.01;
     }
@@ -1350,4 +1347,11 @@ async fn concurrent_uploads_are_all_accepted(app: TestApp) {
         .expect("sole owner")
         .stop()
         .await;
+}
+
+/// A hash of `i` in [-0.5, 0.5): noise without a period, the same in
+/// every run.
+fn hashed_noise(i: u64) -> f64 {
+    let h = (i ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    (h >> 11) as f64 / (1u64 << 53) as f64 - 0.5
 }
