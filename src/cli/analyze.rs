@@ -5,31 +5,41 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use super::input::FileFormat;
 use super::{CliError, input, print_json, progress, summary};
 use crate::allan::{Deviation, TauSpec};
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
 use crate::export::csv;
 use crate::recording::{
-    ColumnChoice, Format, GapPolicy, InputKind, Recording, RecordingOptions, Unit, split_at_gaps,
+    ColumnChoice, GapPolicy, InputKind, Recording, RecordingOptions, Unit, split_at_gaps,
 };
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// Recording: CSV with a header row, or raw little-endian binary.
+    /// Recording: CSV with a header row, raw little-endian binary, or a ROS 2
+    /// bag (.mcap) of sensor_msgs/msg/Imu.
     pub file: PathBuf,
     /// Sample rate, Hz [default: measured from the CSV's time column].
     #[arg(long)]
     pub rate: Option<f64>,
-    /// What each sample is: rate, increment (angle per sample) or angle (accumulated).
+    /// What each sample is: rate, increment (angle per sample) or angle
+    /// (accumulated) [required but for a bag, whose messages are rates].
     #[arg(long = "input", value_parser = parse_kind)]
-    pub kind: InputKind,
-    /// Unit of the samples: deg/s, deg/h, rad/s (rate); arcsec, deg, rad, urad (increment); arcsec, deg, rad (angle).
+    pub kind: Option<InputKind>,
+    /// Unit of the samples: deg/s, deg/h, rad/s (rate); arcsec, deg, rad,
+    /// urad (increment); arcsec, deg, rad (angle) [required but for a bag,
+    /// whose messages are in rad/s].
     #[arg(long, value_parser = parse_unit)]
-    pub unit: Unit,
-    /// File format: csv, f64le, f32le or i32le [default: from the extension, else csv].
+    pub unit: Option<Unit>,
+    /// File format: csv, f64le, f32le, i32le or mcap (a ROS 2 bag) [default:
+    /// from the extension, else csv].
     #[arg(long, value_parser = parse_format)]
-    pub format: Option<Format>,
+    pub format: Option<FileFormat>,
+    /// The sensor_msgs/msg/Imu topic of a bag [default: its only IMU topic;
+    /// with several, the error lists them].
+    #[arg(long)]
+    pub topic: Option<String>,
     /// Interleaved axes in a binary file.
     #[arg(long, default_value_t = 1)]
     pub axes: usize,
@@ -116,7 +126,7 @@ fn parse_unit(s: &str) -> Result<Unit, String> {
         .map_err(|e: crate::recording::RecordingError| e.to_string())
 }
 
-fn parse_format(s: &str) -> Result<Format, String> {
+fn parse_format(s: &str) -> Result<FileFormat, String> {
     s.parse()
         .map_err(|e: crate::recording::RecordingError| e.to_string())
 }
@@ -129,7 +139,8 @@ fn parse_taus(s: &str) -> Result<TauSpec, String> {
 pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
     let format = args
         .format
-        .unwrap_or_else(|| input::format_from_extension(&args.file));
+        .unwrap_or_else(|| input::file_format_from_extension(&args.file));
+    let (kind, unit) = kind_and_unit(args, format)?;
     let opts = RecordingOptions {
         sample_rate_hz: args
             .rate
@@ -139,12 +150,12 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
                 flag: "rate",
                 message: e.to_string(),
             })?,
-        kind: args.kind,
-        unit: args.unit,
+        kind,
+        unit,
         min_samples: 0,
         gaps: args.gaps,
     };
-    crate::recording::units::check_unit_for_kind(args.kind, args.unit)?;
+    crate::recording::units::check_unit_for_kind(kind, unit)?;
     let columns = ColumnChoice {
         time: args.time_column.clone(),
         axes: args
@@ -157,7 +168,20 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
                 message,
             })?,
     };
-    let table = input::read_table(&args.file, format, args.axes, args.scale, &columns)?;
+    let table = match format {
+        FileFormat::Samples(format) => {
+            input::read_table(&args.file, format, args.axes, args.scale, &columns)?
+        }
+        FileFormat::Mcap => {
+            if !columns.is_default() {
+                return Err(CliError::Flag {
+                    flag: "columns",
+                    message: "a bag's axes are its messages' angular_velocity x, y, z (gx, gy, gz), and its time their header stamps".into(),
+                });
+            }
+            input::read_mcap(&args.file, args.topic.as_deref())?
+        }
+    };
     let rec = Recording::from_table(table, &opts).map_err(|source| CliError::Recording {
         path: args.file.clone(),
         source,
@@ -225,6 +249,34 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// `--input` and `--unit`: required for samples; for a bag's IMU messages
+/// rate in rad/s, which the flags may only repeat.
+fn kind_and_unit(args: &AnalyzeArgs, format: FileFormat) -> Result<(InputKind, Unit), CliError> {
+    match format {
+        FileFormat::Samples(_) => {
+            let required = |flag: &'static str| CliError::Flag {
+                flag,
+                message: "is required for CSV and binary files (see --help)".into(),
+            };
+            Ok((
+                args.kind.ok_or_else(|| required("input"))?,
+                args.unit.ok_or_else(|| required("unit"))?,
+            ))
+        }
+        FileFormat::Mcap => {
+            let kind = args.kind.unwrap_or(InputKind::Rate);
+            let unit = args.unit.unwrap_or(Unit::RadPerS);
+            if (kind, unit) != (InputKind::Rate, Unit::RadPerS) {
+                return Err(CliError::Flag {
+                    flag: "unit",
+                    message: "sensor_msgs/msg/Imu angular_velocity is a rate in rad/s: leave --input and --unit out for a bag".into(),
+                });
+            }
+            Ok((kind, unit))
+        }
+    }
 }
 
 fn analyze_one(rec: &Recording, params: &AnalysisParams) -> Result<AnalysisReport, CliError> {

@@ -1,14 +1,63 @@
 //! Reading files for the CLI: recordings are streamed through the
-//! push-based parsers in fixed-size chunks, never read whole.
+//! push-based parsers in fixed-size chunks, never read whole; a ROS 2 bag
+//! is read from a memory map, message by message.
 
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
 use super::CliError;
-use crate::recording::{ColumnChoice, Format, Parser, Table};
+use crate::recording::{ColumnChoice, Format, Parser, RecordingError, Table, ros};
 
 const CHUNK_BYTES: usize = 1 << 20;
+
+/// What `--format` names: a layout of samples, or a ROS 2 bag in MCAP
+/// storage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileFormat {
+    Samples(Format),
+    Mcap,
+}
+
+impl std::str::FromStr for FileFormat {
+    type Err = RecordingError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.trim().eq_ignore_ascii_case("mcap") {
+            return Ok(FileFormat::Mcap);
+        }
+        s.parse().map(FileFormat::Samples)
+    }
+}
+
+/// The file format an extension suggests: `.mcap` a ROS 2 bag, else as
+/// [`format_from_extension`].
+pub fn file_format_from_extension(path: &Path) -> FileFormat {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("mcap") => FileFormat::Mcap,
+        _ => FileFormat::Samples(format_from_extension(path)),
+    }
+}
+
+/// The `sensor_msgs/msg/Imu` messages of `topic` in the ROS 2 bag `path`
+/// (see [`ros::mcap_imu_table`]).
+pub fn read_mcap(path: &Path, topic: Option<&str>) -> Result<Table, CliError> {
+    let file = File::open(path).map_err(|source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    // SAFETY: the map is read only while this function runs; a file
+    // truncated under it by another process would fault, as any reader of
+    // a changing file may fail.
+    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    ros::mcap_imu_table(&map, topic).map_err(|source| CliError::Recording {
+        path: path.to_path_buf(),
+        source,
+    })
+}
 
 /// The format a file's extension suggests: `.f64le`/`.f64`, `.f32le`/`.f32`,
 /// `.i32le`/`.i32`, else CSV.

@@ -14,6 +14,7 @@ mod csv;
 mod encode;
 mod gaps;
 mod parser;
+pub mod ros;
 mod signal;
 pub mod units;
 
@@ -202,6 +203,19 @@ pub enum RecordingError {
         "no sample rate: give it (--rate, or sample_rate_hz in an upload), or send a CSV with a time column to measure it from"
     )]
     NoSampleRate,
+    #[error("bag: {0}")]
+    Bag(String),
+    #[error("the bag has no sensor_msgs/msg/Imu topic")]
+    NoImuTopic,
+    #[error(
+        "topic: {}; the bag's IMU topics are {}: choose one with --topic",
+        given.as_ref().map_or("the bag has several IMU topics".to_string(), |t| format!("there is no IMU topic {t:?}")),
+        quoted_list(topics)
+    )]
+    ChooseTopic {
+        given: Option<String>,
+        topics: Vec<String>,
+    },
     #[error("unknown gap policy {0:?}; expected refuse or split")]
     UnknownGapPolicy(String),
     #[error(

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""ROS fixtures for gyrocast's bag readers, written with the rosbags package.
+
+Writes, from the crate root:
+
+    pip install rosbags==0.11.9
+    python3 scripts/reference/ros_fixtures.py
+
+* tests/fixtures/ros/imu.mcap: a ROS 2 bag (MCAP storage) with two
+  sensor_msgs/msg/Imu topics: /imu/data (the recording) and /imu/raw (its
+  first 100 stamps, other rates), plus a std_msgs/msg/String topic /status;
+* tests/fixtures/ros/imu.csv: /imu/data as CSV (timestamp_ns, gx, gy, gz in
+  rad/s, every float printed to round-trip exactly), the reference the
+  bag must reproduce.
+
+The rates are white noise from the LCG of allan_fixtures.py (1200 messages
+at 50 Hz from 2026-01-01T00:00:00Z), scaled to 1e-3 rad/s, with one message
+every 13 stamped 50 us late: jitter that is not a gap.
+"""
+import os
+import sys
+from pathlib import Path
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from allan_fixtures import uniforms  # noqa: E402
+
+N = 1200
+RATE_HZ = 50
+START_S = 1_767_225_600
+
+
+def stamps():
+    out = []
+    for i in range(N):
+        ns = i * (1_000_000_000 // RATE_HZ) + (50_000 if i % 13 == 5 else 0)
+        out.append((START_S + ns // 1_000_000_000, ns % 1_000_000_000))
+    return out
+
+
+def rates(seed):
+    u = uniforms(seed, 3 * N)
+    return [[(u[3 * i + k] - 0.5) * 1e-3 for k in range(3)] for i in range(N)]
+
+
+def main():
+    out_dir = Path("tests/fixtures/ros")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Imu = ts.types["sensor_msgs/msg/Imu"]
+    Header = ts.types["std_msgs/msg/Header"]
+    Time = ts.types["builtin_interfaces/msg/Time"]
+    Quaternion = ts.types["geometry_msgs/msg/Quaternion"]
+    Vector3 = ts.types["geometry_msgs/msg/Vector3"]
+    String = ts.types["std_msgs/msg/String"]
+    import numpy as np
+
+    def imu(sec, nsec, w):
+        return Imu(
+            header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id="imu_link"),
+            orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+            orientation_covariance=np.zeros(9),
+            angular_velocity=Vector3(x=w[0], y=w[1], z=w[2]),
+            angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=Vector3(x=0.0, y=0.0, z=9.81),
+            linear_acceleration_covariance=np.zeros(9),
+        )
+
+    data, raw = rates(21), rates(22)
+    path = out_dir / "imu"
+    mcap = out_dir / "imu.mcap"
+    for p in (mcap,):
+        if p.exists():
+            p.unlink()
+    if path.exists():
+        for f in path.iterdir():
+            f.unlink()
+        path.rmdir()
+    with Writer(path, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        c_data = w.add_connection("/imu/data", Imu.__msgtype__, typestore=ts)
+        c_raw = w.add_connection("/imu/raw", Imu.__msgtype__, typestore=ts)
+        c_status = w.add_connection("/status", String.__msgtype__, typestore=ts)
+        for i, (sec, nsec) in enumerate(stamps()):
+            t = sec * 1_000_000_000 + nsec
+            w.write(c_data, t, ts.serialize_cdr(imu(sec, nsec, data[i]), Imu.__msgtype__))
+            if i < 100:
+                w.write(c_raw, t, ts.serialize_cdr(imu(sec, nsec, raw[i]), Imu.__msgtype__))
+            if i % 100 == 0:
+                w.write(c_status, t, ts.serialize_cdr(String(data="ok"), String.__msgtype__))
+    (path / "imu.mcap").rename(mcap)
+    for f in path.iterdir():
+        f.unlink()
+    path.rmdir()
+
+    with open(out_dir / "imu.csv", "w") as f:
+        f.write("timestamp_ns,gx,gy,gz\n")
+        for (sec, nsec), w3 in zip(stamps(), data):
+            f.write(f"{sec * 1_000_000_000 + nsec},{w3[0]!r},{w3[1]!r},{w3[2]!r}\n")
+
+
+if __name__ == "__main__":
+    main()
