@@ -203,12 +203,14 @@ pub fn deviation_curve(
     let overlapping = deviation != Deviation::Hdev;
     let point = |&m: &usize| {
         let (dev, n_terms) = deviation.value(&phase, tau0_s, m);
-        let (allan_tau0_1, _) = if overlapping {
-            oadev_unchecked(&phase, 1.0, m)
-        } else {
-            adev_unchecked(&phase, 1.0, m)
+        // The noise identification reads the Allan deviation of the same
+        // overlap, as the Allan curve passes it (curve.rs).
+        let allan = match deviation {
+            Deviation::Oadev => dev,
+            Deviation::Hdev => adev_unchecked(&phase, tau0_s, m).0,
+            _ => oadev_unchecked(&phase, tau0_s, m).0,
         };
-        let alpha = identify_from_phase(&phase, m, overlapping, allan_tau0_1).alpha;
+        let alpha = identify_from_phase(&phase, m, overlapping, allan * tau0_s).alpha;
         let edf = deviation.edf(alpha, m, n);
         let (lo, hi) = chi2_bounds(dev, edf, CONFIDENCE_68);
         (dev, n_terms, alpha, edf, lo, hi)

@@ -126,7 +126,7 @@ impl Parsed {
                 let run = new_run(&s.rec, serial, spec, format, start + offset_us, key);
                 let share = self.body_bytes * s.rec.n_samples() as u64 / n_total as u64;
                 NewRun {
-                    sha256: hex_sha256(format!("{}#stretch{}", self.sha256, k + 1).as_bytes()),
+                    sha256: hex(&Sha256::digest(format!("{}#stretch{}", self.sha256, k + 1))),
                     body_bytes: share as i64,
                     ..run
                 }
@@ -165,11 +165,9 @@ fn new_run(
     }
 }
 
-fn hex_sha256(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+/// A digest as lower-case hex.
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// When uploaded recordings started. A `started_at` the caller gave wins:
@@ -278,11 +276,7 @@ fn parse_blocking(
         None,
     )?;
     hasher.update(spec.canonical(format).as_bytes());
-    let sha256 = hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
+    let sha256 = hex(&hasher.finalize());
     Ok(Parsed {
         rec,
         sha256,
