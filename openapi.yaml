@@ -2712,3 +2712,5 @@ components:
                 properties:
                   after_s: {type: number, description: 'Time of the last sample before the gap, s after the first sample.'}
                   length_s: {type: number, description: s.}
+            jitter_rms_s: {type: number, description: 'RMS of the time steps'' departures from the sample period, over the steps that are not gaps, s. Above 5 % of the period a warning says so. Absent in analyses stored before gyrocast reported jitter.'}
+            jitter_max_s: {type: number, description: 'The largest such departure, s.'}

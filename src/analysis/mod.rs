@@ -119,6 +119,7 @@ pub fn analyze(
 ) -> Result<AnalysisReport, AnalysisError> {
     let fs = rec.sample_rate_hz;
     let mut warnings = time_like::warnings(rec);
+    warnings.extend(rec.timing.as_ref().and_then(|t| t.jitter_warning()));
     let frames = match frames(
         rec.n_samples(),
         fs,

@@ -13,7 +13,7 @@ use crate::fit::{Coefficients, FitReport, Term};
 use crate::recording::{InputKind, Recording, TimingReport, Unit};
 
 /// The unit of every number in a report, printed alongside it.
-pub const UNITS: [(&str, &str); 31] = [
+pub const UNITS: [(&str, &str); 33] = [
     ("sample_rate_hz", "Hz"),
     ("duration_s", "s"),
     ("tau_s", "s"),
@@ -45,6 +45,8 @@ pub const UNITS: [(&str, &str); 31] = [
     ("timing.starts_at_unix_s", "s (Unix time)"),
     ("timing.gaps.after_s", "s"),
     ("timing.gaps.length_s", "s"),
+    ("timing.jitter_rms_s", "s"),
+    ("timing.jitter_max_s", "s"),
 ];
 
 /// What each of the N values a report holds is, so that an engineer knows

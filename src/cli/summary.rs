@@ -32,6 +32,19 @@ pub fn summary(file: &str, report: &AnalysisReport) -> String {
             )
         }
     );
+    if let Some(t) = &report.timing {
+        let _ = writeln!(
+            out,
+            "time column: {}, steps jitter {} s RMS (worst {} s), {}",
+            match t.rate_source {
+                crate::recording::RateSource::TimeColumn => "gives the rate",
+                crate::recording::RateSource::Declared => "agrees with the rate given",
+            },
+            significant(t.jitter_rms_s),
+            significant(t.jitter_max_s),
+            count(t.gaps.len(), "gap", "gaps")
+        );
+    }
     let mut rows = vec![
         std::iter::once("axis".to_string())
             .chain(

@@ -67,6 +67,33 @@ pub struct TimingReport {
     pub starts_at_unix_s: Option<f64>,
     /// Places where the time step exceeds 1.5 sample periods.
     pub gaps: Vec<Gap>,
+    /// RMS of the time steps' departures from the sample period, over
+    /// the steps that are not gaps, s.
+    pub jitter_rms_s: f64,
+    /// The largest such departure, s.
+    pub jitter_max_s: f64,
+}
+
+/// Jitter RMS, as a fraction of the period, above which a report warns.
+const JITTER_WARN_FRACTION: f64 = 0.05;
+
+impl TimingReport {
+    /// A warning when the time steps jitter by more than 5 % of the period
+    /// RMS: the Allan variance takes the samples as evenly spaced.
+    pub fn jitter_warning(&self) -> Option<String> {
+        let period = 1.0 / self.measured_rate_hz;
+        (self.jitter_rms_s > JITTER_WARN_FRACTION * period).then(|| {
+            format!(
+                "the time steps jitter by {} s RMS ({:.1} % of the {} s period; the worst by {} s): \
+                 the Allan variance takes the samples as evenly spaced, so its shortest taus \
+                 are the least trustworthy",
+                super::seconds(self.jitter_rms_s),
+                100.0 * self.jitter_rms_s / period,
+                super::seconds(period),
+                super::seconds(self.jitter_max_s)
+            )
+        })
+    }
 }
 
 /// Where a recording's sample rate came from.
@@ -238,6 +265,8 @@ fn check_timing(
             rate_source: RateSource::Declared,
             starts_at_unix_s,
             gaps: Vec::new(),
+            jitter_rms_s: 0.0,
+            jitter_max_s: 0.0,
         });
     }
     let mid = steps.len() / 2;
@@ -281,12 +310,35 @@ fn check_timing(
             round_significant(hz, 9)
         }
     };
+    let (jitter_rms_s, jitter_max_s) = jitter(t, 1.0 / measured_rate_hz, 1.5 * period);
     Ok(TimingReport {
         measured_rate_hz,
         rate_source,
         starts_at_unix_s,
         gaps,
+        jitter_rms_s,
+        jitter_max_s,
     })
+}
+
+/// RMS and largest departure of the steps of `t` from `period`, over the
+/// steps no longer than `gap_step` (gaps are reported on their own).
+fn jitter(t: &[f64], period: f64, gap_step: f64) -> (f64, f64) {
+    let (mut sum_sq, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
+    for w in t.windows(2) {
+        let step = w[1] - w[0];
+        if step > gap_step {
+            continue;
+        }
+        let d = (step - period).abs();
+        sum_sq += d * d;
+        max = max.max(d);
+        n += 1;
+    }
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    ((sum_sq / n as f64).sqrt(), max)
 }
 
 fn round_significant(x: f64, digits: i32) -> f64 {
@@ -330,6 +382,38 @@ mod tests {
         assert_eq!(r.signal, Signal::RateDph);
         // 0.01 arcsec every 10 ms = 1 arcsec/s = 1 deg/h.
         assert!(r.axes[0].values.iter().all(|v| (v - 1.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn jitter_is_the_steps_departure_from_the_period_without_gaps() {
+        // 100 Hz, every fourth stamp 2 ms late, one 1 s gap.
+        let mut t: Vec<f64> = (0..400)
+            .map(|i| i as f64 * 0.01 + if i % 4 == 1 { 0.002 } else { 0.0 })
+            .collect();
+        for v in t.iter_mut().skip(200) {
+            *v += 1.0;
+        }
+        let mut o = opts(InputKind::Rate, Unit::DegPerS);
+        o.gaps = GapPolicy::Split;
+        o.sample_rate_hz = Some(100.0);
+        let timing = Recording::from_table(table(vec![1.0; 400], Some(t)), &o)
+            .unwrap()
+            .timing
+            .unwrap();
+        // Of the 398 steps besides the gap, the 200 into and out of the 100
+        // late stamps are 2 ms off.
+        assert!((timing.jitter_max_s - 0.002).abs() < 1e-12);
+        let expected = (0.002f64 * 0.002 * 200.0 / 398.0).sqrt();
+        assert!((timing.jitter_rms_s - expected).abs() < 1e-6 * expected);
+        let warning = timing.jitter_warning().unwrap();
+        assert!(warning.contains("14.2 % of the 0.01 s period"), "{warning}");
+        // Steady stamps: no jitter, no warning.
+        let steady: Vec<f64> = (0..50).map(|i| i as f64 * 0.01).collect();
+        let timing = Recording::from_table(table(vec![1.0; 50], Some(steady)), &o)
+            .unwrap()
+            .timing
+            .unwrap();
+        assert!(timing.jitter_rms_s < 1e-15 && timing.jitter_warning().is_none());
     }
 
     #[test]
