@@ -284,7 +284,13 @@ paths:
           `time` column in s is used to check the sample rate), then one row
           per sample.
         * `application/octet-stream`: raw little-endian samples, `axes`
-          interleaved; `format` (f64le, f32le or i32le) is required.
+          interleaved; `format` (f64le, f32le or i32le) is required. Or a
+          ROS bag, `format=mcap` (ROS 2, MCAP storage) or `format=bag`
+          (ROS 1): the `sensor_msgs/Imu` messages of one topic (`topic`),
+          whose header stamps are the time column (rate, start, gaps and
+          jitter come from them) and whose `angular_velocity` x, y, z are
+          the axes gx, gy, gz in rad/s, so `input` and `unit` may be left
+          out. A bag is parsed as it streams in, one record at a time.
         * `multipart/form-data`: several recordings at once, each part
           `text/csv` or `application/octet-stream` (a part without a content
           type is CSV unless `format` names a binary layout). All parts share
@@ -319,19 +325,20 @@ paths:
             exclusiveMinimum: 0
         - name: input
           in: query
-          required: true
           description: |
-            What each sample measures: `rate` (angular rate), `increment`
-            (angle increment per sample) or `angle` (accumulated angle).
+            Required but for a bag (whose messages are rates, so it may
+            only say `rate`). What each sample measures: `rate` (angular
+            rate), `increment` (angle increment per sample) or `angle`
+            (accumulated angle).
             Case-insensitive; `increments`, `delta` and `phase` are accepted
             as aliases.
           schema:
             $ref: '#/components/schemas/InputKind'
         - name: unit
           in: query
-          required: true
           description: |
-            Unit of the samples. Rates: deg/s, deg/h, rad/s. Increments:
+            Required but for a bag (rad/s, the only unit it may say). Unit
+            of the samples. Rates: deg/s, deg/h, rad/s. Increments:
             arcsec, deg, rad, urad. Angles: arcsec, deg, rad. A unit that
             does not fit `input` is refused (400). Case-insensitive; aliases
             dps, dph, asec, microrad, and the degree sign forms are accepted.
@@ -341,7 +348,8 @@ paths:
           in: query
           description: |
             File layout. Optional for text/csv (must then be `csv`),
-            required for application/octet-stream (f64le, f32le or i32le).
+            required for application/octet-stream (f64le, f32le, i32le,
+            mcap for a ROS 2 bag, bag for a ROS 1 bag).
           schema:
             $ref: '#/components/schemas/Format'
         - name: axes
@@ -383,6 +391,15 @@ paths:
             are not read, so they may hold text. By default every column
             that is not time is an axis. A name not in the header is 422,
             listing the header's columns.
+          schema:
+            type: string
+            minLength: 1
+        - name: topic
+          in: query
+          description: |
+            The IMU topic of a bag (sensor_msgs/Imu messages; bags only,
+            422 otherwise). By default the bag's only IMU topic; a bag with
+            several is 422, listing them, as is a topic it does not have.
           schema:
             type: string
             minLength: 1
@@ -1724,7 +1741,7 @@ components:
       enum: [deg/s, deg/h, rad/s, arcsec, deg, rad, urad]
     Format:
       type: string
-      enum: [csv, f64le, f32le, i32le]
+      enum: [csv, f64le, f32le, i32le, mcap, bag]
     Term:
       type: string
       enum: [Q, N, B, K, R]
@@ -2693,7 +2710,7 @@ components:
           items: {$ref: '#/components/schemas/AxisReport'}
         timing:
           type: object
-          description: Present when the CSV had a time column.
+          description: Present when the recording had a time column (a CSV's, or a bag's header stamps).
           required: [measured_rate_hz, rate_source, starts_at_unix_s, gaps]
           properties:
             measured_rate_hz: {type: number, description: 'Sample rate from the time column, Hz: the median step when a rate was given, else the rate used (see sample_rate_hz).'}

@@ -19,7 +19,7 @@ fn parse_chunked(
     bytes: &[u8],
     cuts: &[usize],
 ) -> Result<Table, RecordingError> {
-    let mut parser = Parser::new(format, axes, 1.0, &ColumnChoice::default())?;
+    let mut parser = Parser::new(format, axes, 1.0, &ColumnChoice::default(), None)?;
     let mut points: Vec<usize> = cuts
         .iter()
         .map(|c| if bytes.is_empty() { 0 } else { c % bytes.len() })
@@ -160,6 +160,40 @@ proptest! {
         for (i, (a, b)) in values.iter().enumerate() {
             prop_assert_eq!(whole.columns[0][i], *a);
             prop_assert_eq!(whole.columns[1][i], *b);
+        }
+    }
+
+    /// The fixture bags with bytes overwritten at random: read or refused
+    /// with a one-line error, never a panic or an unbounded allocation.
+    #[test]
+    fn corrupted_bags_never_panic(
+        bag in 0usize..3,
+        hits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8),
+        truncate in any::<Option<usize>>(),
+        cuts in proptest::collection::vec(any::<usize>(), 0..6),
+    ) {
+        let (format, name) = [
+            (Format::Mcap, "imu.mcap"),
+            (Format::Bag, "imu.bag"),
+            (Format::Bag, "imu_lz4.bag"),
+        ][bag];
+        let mut bytes = std::fs::read(format!(
+            "{}/tests/fixtures/ros/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        for (at, value) in hits {
+            let n = bytes.len();
+            bytes[at % n] = value;
+        }
+        if let Some(len) = truncate {
+            bytes.truncate(len % (bytes.len() + 1));
+        }
+        match parse_chunked(format, 1, &bytes, &cuts) {
+            Ok(table) => {
+                prop_assert_eq!(table.names.len(), 3);
+            }
+            Err(e) => assert_clear(&e),
         }
     }
 

@@ -72,6 +72,7 @@ on_both_backends!(
     a_queued_job_can_be_canceled with |c: &mut gyrocast::server::ServeConfig| c.workers = 1,
     a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes,
     gaps_are_refused_by_default_and_split_into_runs_on_request,
+    ros_bags_upload_as_the_csv_of_their_messages,
 );
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -125,6 +126,80 @@ async fn a_time_column_gives_the_rate_and_the_start_and_columns_choose_the_axes(
     assert_eq!(run["n_samples"], 3000);
     assert_eq!(run["axes"], serde_json::json!(["gx", "gy", "gz"]));
     assert_eq!(run["started_at"], "2026-01-01T00:00:00.5Z");
+    app.stop().await;
+}
+
+/// The ROS fixtures (tests/ros_bags.rs): a ROS 2 bag and a ROS 1 bag of
+/// one recording, sent as they are, store and analyse as its CSV does,
+/// with the stamps' start; a bag with two IMU topics is refused naming
+/// them until `topic` picks one, and `topic` means nothing to a CSV.
+async fn ros_bags_upload_as_the_csv_of_their_messages(app: TestApp) {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ros");
+    let post = |serial: &'static str, query: String, media: &'static str, file: &'static str| {
+        let body = std::fs::read(fixtures.join(file)).unwrap();
+        let req = app
+            .client
+            .post(app.url(&format!("/v1/gyros/{serial}/runs?{query}")))
+            .header("content-type", media)
+            .body(body);
+        async move { answer(req.send().await.unwrap(), "POST", "/v1/gyros/{serial}/runs").await }
+    };
+    let (status, _, refused) = post(
+        "BAG-1",
+        "format=bag&frame_s=10".into(),
+        "application/octet-stream",
+        "imu.bag",
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{refused}");
+    let detail = refused["detail"].as_str().unwrap();
+    assert!(detail.contains("\"/imu/data\", \"/imu/raw\""), "{detail}");
+    let (status, _, refused) = post(
+        "CSV-1",
+        "input=rate&unit=rad/s&topic=/imu/data".into(),
+        "text/csv",
+        "imu.csv",
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{refused}");
+
+    let mut analyses = Vec::new();
+    for (serial, query, media, file) in [
+        ("CSV-1", "input=rate&unit=rad/s", "text/csv", "imu.csv"),
+        (
+            "BAG-1",
+            "format=bag&topic=/imu/data",
+            "application/octet-stream",
+            "imu.bag",
+        ),
+        (
+            "BAG-2",
+            "format=mcap&topic=/imu/data",
+            "application/octet-stream",
+            "imu.mcap",
+        ),
+    ] {
+        let (status, _, created) = post(serial, format!("{query}&frame_s=10"), media, file).await;
+        assert_eq!(status, StatusCode::ACCEPTED, "{file}: {created}");
+        assert_eq!(created["run"]["sample_rate_hz"], 50.0, "{file}");
+        assert_eq!(created["run"]["n_samples"], 1200, "{file}");
+        assert_eq!(
+            created["run"]["started_at"], "2026-01-01T00:00:00Z",
+            "{file}"
+        );
+        assert_eq!(
+            created["run"]["axes"],
+            serde_json::json!(["gx", "gy", "gz"])
+        );
+        wait_ok(&app, created["job"]["id"].as_i64().unwrap()).await;
+        let run_id = created["run"]["id"].as_i64().unwrap();
+        let path = format!("/v1/runs/{run_id}/analysis");
+        analyses.push(get_ok(&app, "/v1/runs/{id}/analysis", &path).await);
+    }
+    for other in &analyses[1..] {
+        assert_json_close(&other["axes"], &analyses[0]["axes"], 1e-12, "axes");
+        assert_eq!(other["timing"], analyses[0]["timing"]);
+    }
     app.stop().await;
 }
 

@@ -9,6 +9,10 @@ Writes, from the crate root:
 * tests/fixtures/ros/imu.mcap: a ROS 2 bag (MCAP storage) with two
   sensor_msgs/msg/Imu topics: /imu/data (the recording) and /imu/raw (its
   first 100 stamps, other rates), plus a std_msgs/msg/String topic /status;
+* tests/fixtures/ros/imu.bag: the same three topics in a ROS 1 bag
+  (sensor_msgs/Imu, std_msgs/String), uncompressed chunks of 64 KiB;
+* tests/fixtures/ros/imu_bz2.bag, imu_lz4.bag: /imu/raw alone, in bz2 and
+  lz4 chunks;
 * tests/fixtures/ros/imu.csv: /imu/data as CSV (timestamp_ns, gx, gy, gz in
   rad/s, every float printed to round-trip exactly), the reference the
   bag must reproduce.
@@ -21,6 +25,7 @@ import os
 import sys
 from pathlib import Path
 
+from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
@@ -94,10 +99,63 @@ def main():
         f.unlink()
     path.rmdir()
 
+    write_ros1(out_dir, data, raw)
+
     with open(out_dir / "imu.csv", "w") as f:
         f.write("timestamp_ns,gx,gy,gz\n")
         for (sec, nsec), w3 in zip(stamps(), data):
             f.write(f"{sec * 1_000_000_000 + nsec},{w3[0]!r},{w3[1]!r},{w3[2]!r}\n")
+
+
+def write_ros1(out_dir, data, raw):
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    Imu = ts.types["sensor_msgs/msg/Imu"]
+    Header = ts.types["std_msgs/msg/Header"]
+    Time = ts.types["builtin_interfaces/msg/Time"]
+    Quaternion = ts.types["geometry_msgs/msg/Quaternion"]
+    Vector3 = ts.types["geometry_msgs/msg/Vector3"]
+    String = ts.types["std_msgs/msg/String"]
+    import numpy as np
+
+    def imu(seq, sec, nsec, w):
+        return Imu(
+            header=Header(seq=seq, stamp=Time(sec=sec, nanosec=nsec), frame_id="imu_link"),
+            orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+            orientation_covariance=np.zeros(9),
+            angular_velocity=Vector3(x=w[0], y=w[1], z=w[2]),
+            angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=Vector3(x=0.0, y=0.0, z=9.81),
+            linear_acceleration_covariance=np.zeros(9),
+        )
+
+    def ser(msg, t):
+        return ts.serialize_ros1(msg, t.__msgtype__)
+
+    for name, compression, topics in (
+        ("imu.bag", None, ("/imu/data", "/imu/raw", "/status")),
+        ("imu_bz2.bag", Writer1.CompressionFormat.BZ2, ("/imu/raw",)),
+        ("imu_lz4.bag", Writer1.CompressionFormat.LZ4, ("/imu/raw",)),
+    ):
+        p = out_dir / name
+        if p.exists():
+            p.unlink()
+        w = Writer1(p)
+        w.chunk_threshold = 64 * 1024
+        if compression is not None:
+            w.set_compression(compression)
+        with w:
+            conns = {
+                t: w.add_connection(t, (String if t == "/status" else Imu).__msgtype__, typestore=ts)
+                for t in topics
+            }
+            for i, (sec, nsec) in enumerate(stamps()):
+                t = sec * 1_000_000_000 + nsec
+                if "/imu/data" in conns:
+                    w.write(conns["/imu/data"], t, ser(imu(i, sec, nsec, data[i]), Imu))
+                if "/imu/raw" in conns and i < 100:
+                    w.write(conns["/imu/raw"], t, ser(imu(i, sec, nsec, raw[i]), Imu))
+                if "/status" in conns and i % 100 == 0:
+                    w.write(conns["/status"], t, ser(String(data="ok"), String))
 
 
 if __name__ == "__main__":

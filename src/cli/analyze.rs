@@ -5,20 +5,19 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::input::FileFormat;
 use super::{CliError, input, print_json, progress, summary};
 use crate::allan::{Deviation, TauSpec};
 use crate::analysis::{self, AnalysisParams, AnalysisReport, NoiseTypes};
 use crate::chart;
 use crate::export::csv;
 use crate::recording::{
-    ColumnChoice, GapPolicy, InputKind, Recording, RecordingOptions, Unit, split_at_gaps,
+    ColumnChoice, Format, GapPolicy, InputKind, Recording, RecordingOptions, Unit, split_at_gaps,
 };
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// Recording: CSV with a header row, raw little-endian binary, or a ROS 2
-    /// bag (.mcap) of sensor_msgs/msg/Imu.
+    /// Recording: CSV with a header row, raw little-endian binary, or a ROS
+    /// bag of IMU messages (ROS 2 .mcap, ROS 1 .bag).
     pub file: PathBuf,
     /// Sample rate, Hz [default: measured from the CSV's time column].
     #[arg(long)]
@@ -32,12 +31,12 @@ pub struct AnalyzeArgs {
     /// whose messages are in rad/s].
     #[arg(long, value_parser = parse_unit)]
     pub unit: Option<Unit>,
-    /// File format: csv, f64le, f32le, i32le or mcap (a ROS 2 bag) [default:
-    /// from the extension, else csv].
+    /// File format: csv, f64le, f32le, i32le, mcap (a ROS 2 bag) or bag (a
+    /// ROS 1 bag) [default: from the extension, else csv].
     #[arg(long, value_parser = parse_format)]
-    pub format: Option<FileFormat>,
-    /// The sensor_msgs/msg/Imu topic of a bag [default: its only IMU topic;
-    /// with several, the error lists them].
+    pub format: Option<Format>,
+    /// The IMU topic of a bag (sensor_msgs/Imu messages) [default: its only
+    /// IMU topic; with several, the error lists them].
     #[arg(long)]
     pub topic: Option<String>,
     /// Interleaved axes in a binary file.
@@ -126,7 +125,7 @@ fn parse_unit(s: &str) -> Result<Unit, String> {
         .map_err(|e: crate::recording::RecordingError| e.to_string())
 }
 
-fn parse_format(s: &str) -> Result<FileFormat, String> {
+fn parse_format(s: &str) -> Result<Format, String> {
     s.parse()
         .map_err(|e: crate::recording::RecordingError| e.to_string())
 }
@@ -139,7 +138,7 @@ fn parse_taus(s: &str) -> Result<TauSpec, String> {
 pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
     let format = args
         .format
-        .unwrap_or_else(|| input::file_format_from_extension(&args.file));
+        .unwrap_or_else(|| input::format_from_extension(&args.file));
     let (kind, unit) = kind_and_unit(args, format)?;
     let opts = RecordingOptions {
         sample_rate_hz: args
@@ -168,20 +167,14 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
                 message,
             })?,
     };
-    let table = match format {
-        FileFormat::Samples(format) => {
-            input::read_table(&args.file, format, args.axes, args.scale, &columns)?
-        }
-        FileFormat::Mcap => {
-            if !columns.is_default() {
-                return Err(CliError::Flag {
-                    flag: "columns",
-                    message: "a bag's axes are its messages' angular_velocity x, y, z (gx, gy, gz), and its time their header stamps".into(),
-                });
-            }
-            input::read_mcap(&args.file, args.topic.as_deref())?
-        }
-    };
+    let table = input::read_table(
+        &args.file,
+        format,
+        args.axes,
+        args.scale,
+        &columns,
+        args.topic.as_deref(),
+    )?;
     let rec = Recording::from_table(table, &opts).map_err(|source| CliError::Recording {
         path: args.file.clone(),
         source,
@@ -253,9 +246,9 @@ pub fn run(args: &AnalyzeArgs) -> Result<(), CliError> {
 
 /// `--input` and `--unit`: required for samples; for a bag's IMU messages
 /// rate in rad/s, which the flags may only repeat.
-fn kind_and_unit(args: &AnalyzeArgs, format: FileFormat) -> Result<(InputKind, Unit), CliError> {
-    match format {
-        FileFormat::Samples(_) => {
+fn kind_and_unit(args: &AnalyzeArgs, format: Format) -> Result<(InputKind, Unit), CliError> {
+    match format.bag() {
+        None => {
             let required = |flag: &'static str| CliError::Flag {
                 flag,
                 message: "is required for CSV and binary files (see --help)".into(),
@@ -265,13 +258,13 @@ fn kind_and_unit(args: &AnalyzeArgs, format: FileFormat) -> Result<(InputKind, U
                 args.unit.ok_or_else(|| required("unit"))?,
             ))
         }
-        FileFormat::Mcap => {
+        Some(_) => {
             let kind = args.kind.unwrap_or(InputKind::Rate);
             let unit = args.unit.unwrap_or(Unit::RadPerS);
             if (kind, unit) != (InputKind::Rate, Unit::RadPerS) {
                 return Err(CliError::Flag {
                     flag: "unit",
-                    message: "sensor_msgs/msg/Imu angular_velocity is a rate in rad/s: leave --input and --unit out for a bag".into(),
+                    message: "a bag's sensor_msgs/Imu angular_velocity is a rate in rad/s: leave --input and --unit out for a bag".into(),
                 });
             }
             Ok((kind, unit))

@@ -18,7 +18,8 @@ const POLL_EVERY: Duration = Duration::from_millis(200);
 
 #[derive(Debug, Args)]
 pub struct UploadArgs {
-    /// Recording to upload: CSV with a header row, or raw little-endian binary.
+    /// Recording to upload: CSV with a header row, raw little-endian binary,
+    /// or a ROS bag of IMU messages (ROS 2 .mcap, ROS 1 .bag).
     pub file: PathBuf,
     /// Serial number of the gyro.
     #[arg(long)]
@@ -35,15 +36,21 @@ pub struct UploadArgs {
     /// Sample rate, Hz [default: measured from the CSV's time column].
     #[arg(long)]
     pub rate: Option<String>,
-    /// What each sample is: rate, increment or angle.
+    /// What each sample is: rate, increment or angle [required but for a
+    /// bag].
     #[arg(long = "input")]
-    pub kind: String,
-    /// Unit of the samples (see `gyrocast analyze --help`).
+    pub kind: Option<String>,
+    /// Unit of the samples (see `gyrocast analyze --help`) [required but
+    /// for a bag].
     #[arg(long)]
-    pub unit: String,
-    /// File format: csv, f64le, f32le or i32le [default: from the extension, else csv].
+    pub unit: Option<String>,
+    /// File format: csv, f64le, f32le, i32le, mcap or bag [default: from
+    /// the extension, else csv].
     #[arg(long)]
     pub format: Option<String>,
+    /// The IMU topic of a bag [default: its only IMU topic].
+    #[arg(long)]
+    pub topic: Option<String>,
     /// Interleaved axes in a binary file.
     #[arg(long)]
     pub axes: Option<String>,
@@ -84,12 +91,11 @@ impl UploadArgs {
 
     /// The upload's query parameters.
     fn query(&self, format: Format) -> Vec<(&'static str, String)> {
-        let mut q = vec![
-            ("input", self.kind.clone()),
-            ("unit", self.unit.clone()),
-            ("format", format.to_string()),
-        ];
+        let mut q = vec![("format", format.to_string())];
         for (name, value) in [
+            ("input", &self.kind),
+            ("unit", &self.unit),
+            ("topic", &self.topic),
             ("sample_rate_hz", &self.rate),
             ("axes", &self.axes),
             ("scale", &self.scale),

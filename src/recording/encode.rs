@@ -40,6 +40,11 @@ pub fn encode(
         .map(|(_, rate)| to_kind(rate, sample_rate_hz, opts))
         .collect();
     let n = columns.first().map_or(0, Vec::len);
+    if opts.format.bag().is_some() {
+        return Err(RecordingError::NotWritable {
+            format: opts.format,
+        });
+    }
     match opts.format.binary() {
         None => Ok(write_csv(
             axes,

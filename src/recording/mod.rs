@@ -1,5 +1,5 @@
-//! Gyro recordings: parsing CSV and raw binary bytes into per-axis sample
-//! series, converting their kind and unit to the internal scale, and
+//! Gyro recordings: parsing CSV, raw binary and ROS bags into per-axis
+//! sample series, converting their kind and unit to the internal scale, and
 //! encoding simulated series back into any supported format.
 //!
 //! The parsers are push-based (`feed` chunks, then `finish`), so the same
@@ -8,18 +8,19 @@
 //!
 //! Every error names the line, column, row or parameter at fault.
 
+pub mod bag;
 mod binary;
 mod columns;
 mod csv;
 mod encode;
 mod gaps;
 mod parser;
-pub mod ros;
 mod signal;
 pub mod units;
 
 use thiserror::Error;
 
+pub use bag::{BagFormat, BagParser};
 pub use binary::{BinaryFormat, BinaryParser};
 pub use columns::ColumnChoice;
 pub use csv::CsvParser;
@@ -63,6 +64,10 @@ pub enum Format {
     F64le,
     F32le,
     I32le,
+    /// A ROS 2 bag in MCAP storage.
+    Mcap,
+    /// A ROS 1 bag.
+    Bag,
 }
 
 impl Format {
@@ -72,16 +77,27 @@ impl Format {
             Format::F64le => "f64le",
             Format::F32le => "f32le",
             Format::I32le => "i32le",
+            Format::Mcap => "mcap",
+            Format::Bag => "bag",
         }
     }
 
-    /// The binary layout, or `None` for CSV.
+    /// The binary layout, or `None` for CSV and bags.
     pub fn binary(self) -> Option<BinaryFormat> {
         match self {
-            Format::Csv => None,
             Format::F64le => Some(BinaryFormat::F64le),
             Format::F32le => Some(BinaryFormat::F32le),
             Format::I32le => Some(BinaryFormat::I32le),
+            Format::Csv | Format::Mcap | Format::Bag => None,
+        }
+    }
+
+    /// The bag format, or `None` for samples.
+    pub fn bag(self) -> Option<BagFormat> {
+        match self {
+            Format::Mcap => Some(BagFormat::Mcap),
+            Format::Bag => Some(BagFormat::Ros1),
+            _ => None,
         }
     }
 }
@@ -101,6 +117,8 @@ impl std::str::FromStr for Format {
             "f64le" => Ok(Format::F64le),
             "f32le" => Ok(Format::F32le),
             "i32le" => Ok(Format::I32le),
+            "mcap" => Ok(Format::Mcap),
+            "bag" | "rosbag" => Ok(Format::Bag),
             _ => Err(RecordingError::UnknownFormat(s.to_string())),
         }
     }
@@ -119,8 +137,18 @@ pub enum RecordingError {
         unit: Unit,
         allowed: String,
     },
-    #[error("unknown format {0:?}: expected csv, f64le, f32le or i32le")]
+    #[error(
+        "unknown format {0:?}: expected csv, f64le, f32le, i32le, mcap (a ROS 2 bag) or bag (a ROS 1 bag)"
+    )]
     UnknownFormat(String),
+    #[error("a {format} recording cannot be written: write csv, f64le, f32le or i32le")]
+    NotWritable { format: Format },
+    #[error("topic chooses the IMU topic of a bag; a {format} recording has none")]
+    TopicNeedsBag { format: Format },
+    #[error(
+        "columns and time_column choose CSV columns; a bag's axes are its IMU messages' angular_velocity x, y, z (gx, gy, gz) and its time their header stamps"
+    )]
+    ColumnsOfBag,
     #[error("sample rate must be a positive, finite number of Hz, got {0}")]
     BadSampleRate(f64),
     #[error("scale must be a non-zero, finite number, got {0}")]
@@ -205,10 +233,10 @@ pub enum RecordingError {
     NoSampleRate,
     #[error("bag: {0}")]
     Bag(String),
-    #[error("the bag has no sensor_msgs/msg/Imu topic")]
+    #[error("the bag has no IMU topic (sensor_msgs/msg/Imu in ROS 2, sensor_msgs/Imu in ROS 1)")]
     NoImuTopic,
     #[error(
-        "topic: {}; the bag's IMU topics are {}: choose one with --topic",
+        "topic: {}; the bag's IMU topics are {}: choose one with --topic (topic= in an upload)",
         given.as_ref().map_or("the bag has several IMU topics".to_string(), |t| format!("there is no IMU topic {t:?}")),
         quoted_list(topics)
     )]

@@ -32,6 +32,8 @@ pub struct UploadSpec {
     pub scale: f64,
     /// The CSV columns read as time and axes.
     pub columns: ColumnChoice,
+    /// The IMU topic of a bag; `None` reads its only one.
+    pub topic: Option<String>,
     /// Whether a time column with gaps is refused or split into runs.
     pub gaps: GapPolicy,
     pub frame_s: f64,
@@ -68,6 +70,9 @@ impl UploadSpec {
         }
         if self.gaps != GapPolicy::default() {
             text.push_str(&format!(";gaps={}", self.gaps.as_str()));
+        }
+        if let Some(topic) = &self.topic {
+            text.push_str(&format!(";topic={topic:?}"));
         }
         text
     }
@@ -237,7 +242,13 @@ fn parse_blocking(
     spec: &UploadSpec,
     format: Format,
 ) -> Result<Parsed, ServiceError> {
-    let mut parser = Parser::new(format, spec.axes, spec.scale, &spec.columns)?;
+    let mut parser = Parser::new(
+        format,
+        spec.axes,
+        spec.scale,
+        &spec.columns,
+        spec.topic.as_deref(),
+    )?;
     let mut hasher = Sha256::new();
     let mut bytes = 0u64;
     let mut failed = None;
@@ -323,6 +334,7 @@ mod tests {
             axes: 1,
             scale: 1.0,
             columns: ColumnChoice::default(),
+            topic: None,
             gaps: GapPolicy::Refuse,
             frame_s: 1.0,
             started_us: Some(0),

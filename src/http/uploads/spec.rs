@@ -25,6 +25,7 @@ impl EndpointQuery for UploadSpec {
         "scale",
         "time_column",
         "columns",
+        "topic",
         "gaps",
         "frame_s",
         "started_at",
@@ -35,10 +36,15 @@ impl EndpointQuery for UploadSpec {
     fn read(q: &Query) -> Result<Self, ApiError> {
         // Without it, the CSV's time column gives the rate.
         let sample_rate_hz = q.positive("sample_rate_hz")?;
-        let kind: InputKind = q.required("input")?.parse()?;
-        let unit: Unit = q.required("unit")?.parse()?;
-        crate::recording::units::check_unit_for_kind(kind, unit)?;
         let format = q.text("format").map(str::parse::<Format>).transpose()?;
+        let (kind, unit) = if format.and_then(Format::bag).is_some() {
+            bag_kind_and_unit(q)?
+        } else {
+            let kind: InputKind = q.required("input")?.parse()?;
+            (kind, q.required("unit")?.parse()?)
+        };
+        crate::recording::units::check_unit_for_kind(kind, unit)?;
+        let topic = q.text("topic").map(str::to_string);
         let axes = q.integer("axes", 1, 64)?.unwrap_or(1) as usize;
         let scale = q.number("scale")?.unwrap_or(1.0);
         if scale == 0.0 {
@@ -90,6 +96,7 @@ impl EndpointQuery for UploadSpec {
             axes,
             scale,
             columns,
+            topic,
             gaps,
             frame_s,
             started_us,
@@ -98,12 +105,30 @@ impl EndpointQuery for UploadSpec {
     }
 }
 
+/// A bag's IMU messages are a rate in rad/s: `input` and `unit` may only
+/// say so.
+fn bag_kind_and_unit(q: &Query) -> Result<(InputKind, Unit), ApiError> {
+    let kind = q.text("input").map(str::parse::<InputKind>).transpose()?;
+    let unit = q.text("unit").map(str::parse::<Unit>).transpose()?;
+    if kind.is_some_and(|k| k != InputKind::Rate) || unit.is_some_and(|u| u != Unit::RadPerS) {
+        return Err(ApiError::param(
+            if unit.is_some_and(|u| u != Unit::RadPerS) {
+                "unit"
+            } else {
+                "input"
+            },
+            "a bag's sensor_msgs/Imu angular_velocity is a rate in rad/s: leave input and unit out",
+        ));
+    }
+    Ok((InputKind::Rate, Unit::RadPerS))
+}
+
 /// The format of a body (or a batch part), reconciled with its content
 /// type, and what a binary body cannot do without (a rate, since it has no
 /// time column) or with (column names).
 pub fn format_for(spec: &UploadSpec, content_type: &str) -> Result<Format, ApiError> {
     let format = reconciled(spec, content_type)?;
-    if format != Format::Csv {
+    if format.binary().is_some() {
         if spec.sample_rate_hz.is_none() {
             return Err(ApiError::param(
                 "sample_rate_hz",
@@ -125,7 +150,7 @@ fn reconciled(spec: &UploadSpec, content_type: &str) -> Result<Format, ApiError>
         ))),
         ("application/octet-stream", Some(f)) => Ok(f),
         ("application/octet-stream", None) => Err(ApiError::BadData(
-            "parameter format: is required for application/octet-stream: f64le, f32le or i32le"
+            "parameter format: is required for application/octet-stream: f64le, f32le, i32le, mcap or bag"
                 .into(),
         )),
         (other, _) => Err(ApiError::UnsupportedMediaType(other.to_string())),
