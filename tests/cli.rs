@@ -889,6 +889,55 @@ fn gaps_are_refused_by_default_and_split_on_request() {
     assert!(!table.exists());
 }
 
+/// A frame of noise whose curve the likelihood-ratio selection fits with Q
+/// and N, each within two standard errors of zero: the two bases are
+/// nearly collinear over the taus of a 10 s frame. Before method 7 both
+/// were unresolved and the frame had no coefficient at all; now Q is
+/// dropped and N refitted, and it agrees with the other frame's.
+#[test]
+fn collinear_terms_that_are_insignificant_alone_are_not_all_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("noise.csv");
+    let mut text = String::from("time,gx\n");
+    for i in 0..2000u64 {
+        text.push_str(&format!("{:.2},{}\n", i as f64 * 0.01, hashed_noise(i)));
+    }
+    std::fs::write(&path, text).unwrap();
+    let report = json_ok(&[
+        "analyze",
+        path_str(&path),
+        "--input",
+        "rate",
+        "--unit",
+        "deg/s",
+        "--frame-s",
+        "10",
+        "--json",
+    ]);
+    assert_eq!(report["method"]["version"], 7);
+    let frames = report["axes"][0]["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 2);
+    let n: Vec<(f64, f64)> = frames
+        .iter()
+        .map(|f| {
+            let n = f["coefficients"]["N"].as_f64();
+            assert!(
+                n.is_some(),
+                "N unresolved in frame {}: {}",
+                f["index"],
+                f["unresolved"]
+            );
+            (n.unwrap(), f["std_error"]["N"].as_f64().unwrap())
+        })
+        .collect();
+    assert_eq!(frames[1]["selected_terms"], serde_json::json!(["N"]));
+    let (a, b) = (n[0], n[1]);
+    assert!(
+        (a.0 - b.0).abs() < 2.0 * (a.1 * a.1 + b.1 * b.1).sqrt(),
+        "{n:?}"
+    );
+}
+
 /// A hash of `i` in [-0.5, 0.5): noise without a period, the same in
 /// every run.
 fn hashed_noise(i: u64) -> f64 {

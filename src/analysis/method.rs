@@ -41,7 +41,11 @@ use serde::Serialize;
 ///   AVAR, frequency-noise types too (white FM named where rate random walk
 ///   dominates), the model's dominant term sets the type and the EDF
 ///   (`analysis::bands`); coefficients are as in 5.
-pub const METHOD_VERSION: u32 = 6;
+/// - 7: a fit whose kept terms are all insignificant (each within two
+///   standard errors, as collinear Q and N can be in a short frame) drops
+///   the least significant and refits until one passes or one is left,
+///   instead of leaving nothing resolved; every other fit is as in 6.
+pub const METHOD_VERSION: u32 = 7;
 
 /// The method as an analysis report names it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

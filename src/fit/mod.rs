@@ -318,11 +318,25 @@ pub fn fit_ieee952_on_grid(
     };
     let dispersion = problem.dispersion;
     let span_s = input.n_phase.saturating_sub(1) as f64 * tau0;
-    let rho = grid.correlation.correlation(&fit.x);
+    let mut rho = grid.correlation.correlation(&fit.x);
     let sd_stat = if measured {
         [f64::NAN; 5]
     } else {
-        squared_standard_errors(problem, &fit, &rho)
+        let mut sd = squared_standard_errors(problem, &fit, &rho);
+        // Terms whose bases are nearly collinear over the fitted taus (Q
+        // and N at the short taus of a short frame of white noise) can each
+        // fall inside their inflated errors while together they are plainly
+        // needed, and the resolution test would leave nothing resolved.
+        // Then, backward elimination by that same test: drop the least
+        // significant kept term and refit, until a term passes or one is
+        // left. A fit with any significant term is left as it is.
+        while let Some(weakest) = weakest_when_none_significant(&selected_terms, &fit.x, &sd) {
+            selected_terms.retain(|&t| t != weakest);
+            fit = problem.fit(&selected_terms)?;
+            rho = grid.correlation.correlation(&fit.x);
+            sd = squared_standard_errors(problem, &fit, &rho);
+        }
+        sd
     };
     let model_uncertainty = if params.model_uncertainty && !measured {
         gauss_markov::model_uncertainty(problem, &selected_terms, &fit, &sd_stat, &rho, span_s)?
@@ -460,6 +474,23 @@ fn validate(input: &FitInput, params: &FitParams) -> Result<(), FitError> {
 /// (A'WA)^-1 A'W Sigma W A (A'WA)^-1 = B^-1 (S' rho S) B^-1 with S = scaled A
 /// and B = S'S (White, Econometrica 48, 1980; the GMWM of Guerrier et al.,
 /// JASA 108, 2013, uses the same form for wavelet variances).
+/// Of two or more kept terms none of which is significant (the threshold
+/// of [`resolution`]), the one whose squared value is the fewest standard
+/// errors from zero; `None` when a kept term passes, or one is left.
+fn weakest_when_none_significant(kept: &[Term], x: &[f64; 5], sd: &[f64; 5]) -> Option<Term> {
+    if kept.len() < 2 {
+        return None;
+    }
+    let z = |t: &Term| x[t.index()] / sd[t.index()];
+    if kept
+        .iter()
+        .any(|t| !sd[t.index()].is_finite() || z(t) > resolution::SIGNIFICANCE)
+    {
+        return None;
+    }
+    kept.iter().copied().min_by(|a, b| z(a).total_cmp(&z(b)))
+}
+
 fn squared_standard_errors(problem: &Problem, fit: &IrlsFit, rho: &DMatrix<f64>) -> [f64; 5] {
     let mut out = [f64::NAN; 5];
     let positive: Vec<Term> = Term::ALL

@@ -20,6 +20,9 @@ use std::collections::BTreeMap;
 use super::coefficients::Term;
 use super::model;
 
+/// Standard errors a squared coefficient must exceed to be resolved.
+pub(crate) const SIGNIFICANCE: f64 = 2.0;
+
 /// What the resolution test needs of a fit.
 pub(crate) struct Resolved<'a> {
     /// Fitted taus, s.
@@ -52,7 +55,7 @@ impl Resolved<'_> {
                 ))
             } else if !sd.is_finite() {
                 Some("its standard error cannot be computed".to_string())
-            } else if x <= 2.0 * sd {
+            } else if x <= SIGNIFICANCE * sd {
                 Some(format!(
                     "it is not significant over {range} (its squared value is within two standard errors of zero)"
                 ))
