@@ -63,6 +63,17 @@ fn compressed_ros1_chunks_read_as_uncompressed_ones() {
 }
 
 #[test]
+fn unset_stamps_give_way_to_the_times_the_messages_were_recorded() {
+    let stamped = read_bag(Format::Bag, &fixture("imu.bag"), Some("/imu/raw"), 1 << 20).unwrap();
+    for (format, name) in [(Format::Bag, "unstamped.bag"), (Format::Mcap, "unstamped.mcap")] {
+        let t = read_bag(format, &fixture(name), None, 1 << 12).unwrap();
+        assert_eq!(t.columns, stamped.columns, "{name}");
+        assert_eq!(t.time, stamped.time, "{name}");
+        assert_eq!(t.time_origin_s, Some(1_767_225_600.0), "{name}");
+    }
+}
+
+#[test]
 fn several_imu_topics_are_listed_and_an_unknown_one_is_named() {
     let all = vec!["/imu/data".to_string(), "/imu/raw".to_string()];
     for (format, name) in [(Format::Mcap, "imu.mcap"), (Format::Bag, "imu.bag")] {

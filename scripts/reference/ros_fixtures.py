@@ -13,6 +13,9 @@ Writes, from the crate root:
   (sensor_msgs/Imu, std_msgs/String), uncompressed chunks of 64 KiB;
 * tests/fixtures/ros/imu_bz2.bag, imu_lz4.bag: /imu/raw alone, in bz2 and
   lz4 chunks;
+* tests/fixtures/ros/unstamped.bag, unstamped.mcap: /imu/raw alone with
+  its header stamps left at zero, as some drivers publish them; only the
+  times the messages were recorded say when they were taken;
 * tests/fixtures/ros/imu.csv: /imu/data as CSV (timestamp_ns, gx, gy, gz in
   rad/s, every float printed to round-trip exactly), the reference the
   bag must reproduce.
@@ -100,11 +103,30 @@ def main():
     path.rmdir()
 
     write_ros1(out_dir, data, raw)
+    write_unstamped_mcap(out_dir, raw, ts, imu)
 
     with open(out_dir / "imu.csv", "w") as f:
         f.write("timestamp_ns,gx,gy,gz\n")
         for (sec, nsec), w3 in zip(stamps(), data):
             f.write(f"{sec * 1_000_000_000 + nsec},{w3[0]!r},{w3[1]!r},{w3[2]!r}\n")
+
+
+def write_unstamped_mcap(out_dir, raw, ts, imu):
+    Imu = ts.types["sensor_msgs/msg/Imu"]
+    path = out_dir / "unstamped"
+    target = out_dir / "unstamped.mcap"
+    for p in (target,):
+        if p.exists():
+            p.unlink()
+    with Writer(path, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection("/imu/raw", Imu.__msgtype__, typestore=ts)
+        for i, (sec, nsec) in enumerate(stamps()[:100]):
+            t = sec * 1_000_000_000 + nsec
+            w.write(c, t, ts.serialize_cdr(imu(0, 0, raw[i]), Imu.__msgtype__))
+    (path / "unstamped.mcap").rename(target)
+    for f in path.iterdir():
+        f.unlink()
+    path.rmdir()
 
 
 def write_ros1(out_dir, data, raw):
@@ -135,7 +157,9 @@ def write_ros1(out_dir, data, raw):
         ("imu.bag", None, ("/imu/data", "/imu/raw", "/status")),
         ("imu_bz2.bag", Writer1.CompressionFormat.BZ2, ("/imu/raw",)),
         ("imu_lz4.bag", Writer1.CompressionFormat.LZ4, ("/imu/raw",)),
+        ("unstamped.bag", None, ("/imu/raw",)),
     ):
+        stamped = name != "unstamped.bag"
         p = out_dir / name
         if p.exists():
             p.unlink()
@@ -153,7 +177,8 @@ def write_ros1(out_dir, data, raw):
                 if "/imu/data" in conns:
                     w.write(conns["/imu/data"], t, ser(imu(i, sec, nsec, data[i]), Imu))
                 if "/imu/raw" in conns and i < 100:
-                    w.write(conns["/imu/raw"], t, ser(imu(i, sec, nsec, raw[i]), Imu))
+                    s, ns = (sec, nsec) if stamped else (0, 0)
+                    w.write(conns["/imu/raw"], t, ser(imu(i, s, ns, raw[i]), Imu))
                 if "/status" in conns and i % 100 == 0:
                     w.write(conns["/status"], t, ser(String(data="ok"), String))
 

@@ -3,6 +3,9 @@
 //! topic seen (for the error that lists them), and the samples, turned into
 //! a [`Table`] at the end.
 //!
+//! The time column is the messages' header stamps; a driver that leaves
+//! them unset (all zero) gets the time each message was recorded instead.
+//!
 //! A bag is read once, front to back, so the topic is settled as the
 //! channels appear: without `--topic`, the first IMU topic is read until a
 //! second one shows up, which drops what was gathered (the bag must then
@@ -22,6 +25,14 @@ pub struct ImuSample {
     pub angular_velocity: [f64; 3],
 }
 
+/// An IMU message as a bag holds it: the sample, and when the recorder
+/// wrote it (ns since the Unix epoch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recorded {
+    pub sample: ImuSample,
+    pub recorded_ns: i64,
+}
+
 /// The topic choice and the samples of the chosen topic.
 #[derive(Debug, Default)]
 pub struct ImuTopics {
@@ -33,6 +44,7 @@ pub struct ImuTopics {
     /// Without `wanted`: a second IMU topic appeared.
     several: bool,
     stamps_ns: Vec<i64>,
+    recorded_ns: Vec<i64>,
     columns: [Vec<f64>; 3],
 }
 
@@ -56,6 +68,7 @@ impl ImuTopics {
                     self.several = true;
                     self.reading = None;
                     self.stamps_ns = Vec::new();
+                    self.recorded_ns = Vec::new();
                     self.columns = Default::default();
                 }
                 Some(_) => {}
@@ -70,11 +83,18 @@ impl ImuTopics {
     }
 
     /// Keeps a message of the topic read (none once the choice is open).
-    pub fn push(&mut self, sample: ImuSample) {
+    pub fn push(
+        &mut self,
+        Recorded {
+            sample,
+            recorded_ns,
+        }: Recorded,
+    ) {
         if self.reading.is_none() {
             return;
         }
         self.stamps_ns.push(sample.stamp_ns);
+        self.recorded_ns.push(recorded_ns);
         for (column, value) in self.columns.iter_mut().zip(sample.angular_velocity) {
             column.push(value);
         }
@@ -101,9 +121,14 @@ impl ImuTopics {
             }
             _ => {}
         }
-        let first = self.stamps_ns.first().copied().unwrap_or(0);
-        let time = self
-            .stamps_ns
+        let unstamped = self.stamps_ns.iter().all(|&ns| ns == 0);
+        let stamps = if unstamped {
+            self.recorded_ns
+        } else {
+            self.stamps_ns
+        };
+        let first = stamps.first().copied().unwrap_or(0);
+        let time = stamps
             .iter()
             .map(|&ns| (i128::from(ns) - i128::from(first)) as f64 * 1e-9)
             .collect();
@@ -111,7 +136,7 @@ impl ImuTopics {
             names: IMU_AXES.iter().map(|s| s.to_string()).collect(),
             columns: self.columns.into(),
             time: Some(time),
-            time_origin_s: (!self.stamps_ns.is_empty()).then_some(first as f64 * 1e-9),
+            time_origin_s: (!stamps.is_empty()).then_some(first as f64 * 1e-9),
         })
     }
 }
@@ -120,10 +145,13 @@ impl ImuTopics {
 mod tests {
     use super::*;
 
-    fn sample(stamp_ns: i64) -> ImuSample {
-        ImuSample {
-            stamp_ns,
-            angular_velocity: [1.0, 2.0, 3.0],
+    fn sample(stamp_ns: i64) -> Recorded {
+        Recorded {
+            sample: ImuSample {
+                stamp_ns,
+                angular_velocity: [1.0, 2.0, 3.0],
+            },
+            recorded_ns: stamp_ns + 5_000_000,
         }
     }
 
@@ -138,6 +166,24 @@ mod tests {
         assert_eq!(table.time, Some(vec![0.0, 0.02]));
         assert_eq!(table.time_origin_s, Some(1.0));
         assert_eq!(table.columns[2], vec![3.0, 3.0]);
+    }
+
+    #[test]
+    fn unset_stamps_give_way_to_the_recording_times() {
+        let mut t = ImuTopics::new(None);
+        assert!(t.admit("/imu"));
+        for recorded_ns in [7_000_000_000, 7_010_000_000, 7_020_000_000] {
+            t.push(Recorded {
+                sample: ImuSample {
+                    stamp_ns: 0,
+                    angular_velocity: [0.0; 3],
+                },
+                recorded_ns,
+            });
+        }
+        let table = t.finish().unwrap();
+        assert_eq!(table.time, Some(vec![0.0, 0.01, 0.02]));
+        assert_eq!(table.time_origin_s, Some(7.0));
     }
 
     #[test]

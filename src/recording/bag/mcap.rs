@@ -13,7 +13,7 @@ use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 
 use super::super::RecordingError;
-use super::imu::ImuTopics;
+use super::imu::{ImuTopics, Recorded};
 use super::messages::Encoding;
 
 /// A channel whose messages are read, with their encoding.
@@ -125,7 +125,10 @@ fn on_record(
                         imu.count() + 1
                     ))
                 })?;
-                imu.push(sample);
+                imu.push(Recorded {
+                    sample,
+                    recorded_ns: i64::try_from(header.log_time).unwrap_or(i64::MAX),
+                });
             }
         }
         _ => {}

@@ -1,7 +1,8 @@
 //! ROS bags as recordings: the `sensor_msgs/Imu` messages of one topic of a
 //! ROS 1 bag or a ROS 2 bag in MCAP storage, read as a [`Table`] whose time
 //! column is the header stamps (so the rate, the start, gaps and jitter
-//! come from the messages, as from a CSV's time column) and whose axes are
+//! come from the messages, as from a CSV's time column; unset stamps give
+//! way to the times the messages were recorded) and whose axes are
 //! `angular_velocity` x, y, z as gx, gy, gz, in rad/s.
 //!
 //! [`BagParser`] is push-based like the sample parsers: the same code reads

@@ -15,7 +15,7 @@ use std::collections::HashMap;
 use std::io::Read;
 
 use super::super::RecordingError;
-use super::imu::ImuTopics;
+use super::imu::{ImuTopics, Recorded};
 use super::messages::{Encoding, ROS1_IMU};
 
 const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
@@ -207,7 +207,16 @@ fn on_chunk_record(
                         imu.count() + 1
                     )
                 })?;
-                imu.push(sample);
+                let time = raw
+                    .field("time")
+                    .filter(|v| v.len() == 8)
+                    .ok_or("no 8-byte time field")?;
+                let (sec, nsec) = (u32_le(time, 0), u32_le(time, 4));
+                imu.push(Recorded {
+                    sample,
+                    recorded_ns: i64::from(sec.unwrap_or(0)) * 1_000_000_000
+                        + i64::from(nsec.unwrap_or(0)),
+                });
             }
         }
         _ => {}
