@@ -938,6 +938,18 @@ fn collinear_terms_that_are_insignificant_alone_are_not_all_dropped() {
     );
 }
 
+#[test]
+fn export_from_a_database_that_is_not_there_creates_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("typo.db");
+    let url = format!("sqlite://{}", db.display());
+    fails_with(
+        &["export", "kalibr", "3", "--db", &url],
+        "there is no database at",
+    );
+    assert!(!db.exists());
+}
+
 /// A hash of `i` in [-0.5, 0.5): noise without a period, the same in
 /// every run.
 fn hashed_noise(i: u64) -> f64 {

@@ -84,6 +84,15 @@ fn stored(db: &str, id: i64) -> Result<StoredReport, CliError> {
         .enable_all()
         .build()
         .map_err(|e| CliError::Output(e.to_string()))?;
+    // Reading a run must not leave an empty database behind a typo.
+    if let Some(path) = crate::storage::database_path(db)
+        && !Path::new(&path).exists()
+    {
+        return Err(CliError::Flag {
+            flag: "db",
+            message: format!("there is no database at {path}"),
+        });
+    }
     runtime.block_on(async {
         let store = Store::open(db)
             .await

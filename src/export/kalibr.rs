@@ -127,6 +127,23 @@ fn yaml_float(x: f64) -> String {
     }
 }
 
+/// `x` to `digits` significant digits for a comment: plain where that
+/// reads well (`2.343463`), else in scientific notation (`7.239332e-4`).
+fn comment_number(x: f64, digits: usize) -> String {
+    let magnitude = if x == 0.0 {
+        0
+    } else {
+        x.abs().log10().floor() as i32
+    };
+    let after_first = digits.saturating_sub(1);
+    if (-3..5).contains(&magnitude) {
+        let decimals = (after_first as i32 - magnitude).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.after_first$e}")
+    }
+}
+
 /// Kalibr's `imu.yaml` for the gyros of `report`. `source` names the run
 /// in the header comment, e.g. `run 42 of gyro SN-0042`.
 pub fn kalibr_yaml(
@@ -175,13 +192,19 @@ pub fn kalibr_yaml(
             let v = value_of(axis, term);
             let text = match v {
                 Value::Fitted(x, Some(se)) => format!(
-                    "{} = {x:.6e} +/- {se:.2e} {unit} (fitted, one sigma)",
-                    term.name()
+                    "{} = {} +/- {} {unit} (fitted, one sigma)",
+                    term.name(),
+                    comment_number(x, 7),
+                    comment_number(se, 3)
                 ),
-                Value::Fitted(x, None) => format!("{} = {x:.6e} {unit} (fitted)", term.name()),
+                Value::Fitted(x, None) => {
+                    format!("{} = {} {unit} (fitted)", term.name(), comment_number(x, 7))
+                }
                 Value::Bound(x, tau) => format!(
-                    "{} not resolved by this run; at most {x:.6e} {unit}, the upper 68.3 % bound of the Allan curve at tau = {tau} s",
-                    term.name()
+                    "{} not resolved by this run; at most {} {unit}, the upper 68.3 % bound of the Allan curve at tau = {} s",
+                    term.name(),
+                    comment_number(x, 7),
+                    comment_number(tau, 4)
                 ),
                 Value::Missing => format!("{} not resolved, and no curve to bound it", term.name()),
             };
@@ -265,11 +288,11 @@ mod tests {
         assert_eq!(key(&yaml, "update_rate"), 200.0);
         assert!(yaml.contains("rostopic: /imu/data\n"), "{yaml}");
         assert!(
-            yaml.contains("axis y: K not resolved by this run; at most 1.643168e-2"),
+            yaml.contains("axis y: K not resolved by this run; at most 0.01643168"),
             "{yaml}"
         );
         assert!(
-            yaml.contains("axis x: N = 5.000000e-3 +/- 1.00e-4 deg/sqrt(h)"),
+            yaml.contains("axis x: N = 0.005000000 +/- 1.00e-4 deg/sqrt(h)"),
             "{yaml}"
         );
         assert!(yaml.contains("not the bias instability B"), "{yaml}");
@@ -300,6 +323,17 @@ mod tests {
             kalibr_yaml(&none, "f", &RosTopic::default_imu()),
             Err(KalibrError::NoAxes)
         );
+    }
+
+    #[test]
+    fn comment_numbers_are_plain_where_they_read_well() {
+        assert_eq!(comment_number(2.343_463_21, 7), "2.343463");
+        assert_eq!(comment_number(1234.5678, 7), "1234.568");
+        assert_eq!(comment_number(0.012_345_678, 7), "0.01234568");
+        assert_eq!(comment_number(7.239_332e-4, 7), "7.239332e-4");
+        assert_eq!(comment_number(123_456.0, 7), "1.234560e5");
+        assert_eq!(comment_number(1e-4, 3), "1.00e-4");
+        assert_eq!(comment_number(0.0123, 3), "0.0123");
     }
 
     #[test]
