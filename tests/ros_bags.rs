@@ -65,7 +65,10 @@ fn compressed_ros1_chunks_read_as_uncompressed_ones() {
 #[test]
 fn unset_stamps_give_way_to_the_times_the_messages_were_recorded() {
     let stamped = read_bag(Format::Bag, &fixture("imu.bag"), Some("/imu/raw"), 1 << 20).unwrap();
-    for (format, name) in [(Format::Bag, "unstamped.bag"), (Format::Mcap, "unstamped.mcap")] {
+    for (format, name) in [
+        (Format::Bag, "unstamped.bag"),
+        (Format::Mcap, "unstamped.mcap"),
+    ] {
         let t = read_bag(format, &fixture(name), None, 1 << 12).unwrap();
         assert_eq!(t.columns, stamped.columns, "{name}");
         assert_eq!(t.time, stamped.time, "{name}");
