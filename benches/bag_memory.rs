@@ -48,6 +48,18 @@ fn stamp(i: u64) -> (u32, u32) {
     )
 }
 
+/// The float64 fields of IMU message `i`, in order: at rest (orientation
+/// w = 1, 1 g up), rotating at `rate`, covariances zero.
+fn imu_floats(i: u64) -> Vec<f64> {
+    let mut floats = vec![0.0, 0.0, 0.0, 1.0];
+    floats.extend([0.0; 9]);
+    floats.extend((0..3).map(|a| rate(i, a)));
+    floats.extend([0.0; 9]);
+    floats.extend([0.0, 0.0, 9.81]);
+    floats.extend([0.0; 9]);
+    floats
+}
+
 /// The serialized messages of the recording, in time order: `Imu(i)` at
 /// every IMU stamp, `Image` at the camera's.
 enum Event {
@@ -94,14 +106,8 @@ fn ros1_header(seq: u32, (sec, nsec): (u32, u32), frame: &str, out: &mut Vec<u8>
 fn ros1_imu(i: u64) -> Vec<u8> {
     let mut m = Vec::with_capacity(320);
     ros1_header(i as u32, stamp(i), "imu_link", &mut m);
-    let mut floats = vec![0.0, 0.0, 0.0, 1.0];
-    floats.extend([0.0; 9]);
-    floats.extend((0..3).map(|a| rate(i, a)));
-    floats.extend([0.0; 9]);
-    floats.extend([0.0, 0.0, 9.81]);
-    floats.extend([0.0; 9]);
-    for v in floats {
-        m.extend_from_slice(&f64::to_le_bytes(v));
+    for v in imu_floats(i) {
+        m.extend_from_slice(&v.to_le_bytes());
     }
     m
 }
@@ -211,14 +217,8 @@ fn cdr_imu(i: u64) -> Vec<u8> {
     let mut m = Vec::with_capacity(340);
     cdr_header(&mut m, stamp(i), "imu_link");
     align(&mut m, 8);
-    let mut floats = vec![0.0, 0.0, 0.0, 1.0];
-    floats.extend([0.0; 9]);
-    floats.extend((0..3).map(|a| rate(i, a)));
-    floats.extend([0.0; 9]);
-    floats.extend([0.0, 0.0, 9.81]);
-    floats.extend([0.0; 9]);
-    for v in floats {
-        m.extend_from_slice(&f64::to_le_bytes(v));
+    for v in imu_floats(i) {
+        m.extend_from_slice(&v.to_le_bytes());
     }
     m
 }

@@ -53,21 +53,21 @@ def rates(seed):
     return [[(u[3 * i + k] - 0.5) * 1e-3 for k in range(3)] for i in range(N)]
 
 
-def main():
-    out_dir = Path("tests/fixtures/ros")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ts = get_typestore(Stores.ROS2_HUMBLE)
-    Imu = ts.types["sensor_msgs/msg/Imu"]
-    Header = ts.types["std_msgs/msg/Header"]
-    Time = ts.types["builtin_interfaces/msg/Time"]
-    Quaternion = ts.types["geometry_msgs/msg/Quaternion"]
-    Vector3 = ts.types["geometry_msgs/msg/Vector3"]
-    String = ts.types["std_msgs/msg/String"]
+def imu_builder(ts):
+    """sensor_msgs/msg/Imu of typestore `ts` at rest, rotating at `w`; a
+    ROS 1 header has a `seq` too."""
     import numpy as np
 
-    def imu(sec, nsec, w):
-        return Imu(
-            header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id="imu_link"),
+    t = ts.types
+    Header, Time = t["std_msgs/msg/Header"], t["builtin_interfaces/msg/Time"]
+    Quaternion, Vector3 = t["geometry_msgs/msg/Quaternion"], t["geometry_msgs/msg/Vector3"]
+
+    def imu(sec, nsec, w, seq=None):
+        header = {"stamp": Time(sec=sec, nanosec=nsec), "frame_id": "imu_link"}
+        if seq is not None:
+            header["seq"] = seq
+        return t["sensor_msgs/msg/Imu"](
+            header=Header(**header),
             orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
             orientation_covariance=np.zeros(9),
             angular_velocity=Vector3(x=w[0], y=w[1], z=w[2]),
@@ -75,6 +75,17 @@ def main():
             linear_acceleration=Vector3(x=0.0, y=0.0, z=9.81),
             linear_acceleration_covariance=np.zeros(9),
         )
+
+    return imu
+
+
+def main():
+    out_dir = Path("tests/fixtures/ros")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Imu = ts.types["sensor_msgs/msg/Imu"]
+    String = ts.types["std_msgs/msg/String"]
+    imu = imu_builder(ts)
 
     data, raw = rates(21), rates(22)
     path = out_dir / "imu"
@@ -132,23 +143,8 @@ def write_unstamped_mcap(out_dir, raw, ts, imu):
 def write_ros1(out_dir, data, raw):
     ts = get_typestore(Stores.ROS1_NOETIC)
     Imu = ts.types["sensor_msgs/msg/Imu"]
-    Header = ts.types["std_msgs/msg/Header"]
-    Time = ts.types["builtin_interfaces/msg/Time"]
-    Quaternion = ts.types["geometry_msgs/msg/Quaternion"]
-    Vector3 = ts.types["geometry_msgs/msg/Vector3"]
     String = ts.types["std_msgs/msg/String"]
-    import numpy as np
-
-    def imu(seq, sec, nsec, w):
-        return Imu(
-            header=Header(seq=seq, stamp=Time(sec=sec, nanosec=nsec), frame_id="imu_link"),
-            orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
-            orientation_covariance=np.zeros(9),
-            angular_velocity=Vector3(x=w[0], y=w[1], z=w[2]),
-            angular_velocity_covariance=np.zeros(9),
-            linear_acceleration=Vector3(x=0.0, y=0.0, z=9.81),
-            linear_acceleration_covariance=np.zeros(9),
-        )
+    imu = imu_builder(ts)
 
     def ser(msg, t):
         return ts.serialize_ros1(msg, t.__msgtype__)
@@ -175,10 +171,10 @@ def write_ros1(out_dir, data, raw):
             for i, (sec, nsec) in enumerate(stamps()):
                 t = sec * 1_000_000_000 + nsec
                 if "/imu/data" in conns:
-                    w.write(conns["/imu/data"], t, ser(imu(i, sec, nsec, data[i]), Imu))
+                    w.write(conns["/imu/data"], t, ser(imu(sec, nsec, data[i], seq=i), Imu))
                 if "/imu/raw" in conns and i < 100:
                     s, ns = (sec, nsec) if stamped else (0, 0)
-                    w.write(conns["/imu/raw"], t, ser(imu(i, s, ns, raw[i]), Imu))
+                    w.write(conns["/imu/raw"], t, ser(imu(s, ns, raw[i], seq=i), Imu))
                 if "/status" in conns and i % 100 == 0:
                     w.write(conns["/status"], t, ser(String(data="ok"), String))
 
