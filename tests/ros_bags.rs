@@ -50,6 +50,52 @@ fn a_bag_topic_reads_as_the_csv_of_its_messages() {
     }
 }
 
+/// The fixture's messages rewritten by the mcap crate's writer in the
+/// layouts MCAP allows: chunks uncompressed, zstd or lz4, large or small;
+/// no chunks; no summary or indexes. Every layout reads as the CSV.
+#[test]
+fn every_mcap_layout_reads_the_same() {
+    let original = fixture("imu.mcap");
+    let messages: Vec<mcap::Message> = mcap::MessageStream::new(&original)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let plain = mcap::WriteOptions::new().compression(None);
+    let layouts = [
+        ("zstd chunks", mcap::WriteOptions::new()),
+        (
+            "lz4 chunks of 4 KiB",
+            mcap::WriteOptions::new()
+                .compression(Some(mcap::Compression::Lz4))
+                .chunk_size(Some(4096)),
+        ),
+        ("uncompressed chunks", plain.clone()),
+        ("no chunks", plain.clone().use_chunks(false)),
+        (
+            "no summary, no indexes",
+            plain
+                .emit_summary_records(false)
+                .emit_message_indexes(false)
+                .emit_chunk_indexes(false)
+                .emit_statistics(false),
+        ),
+    ];
+    let from_csv = csv_table();
+    for (name, options) in layouts {
+        let mut w = options.create(std::io::Cursor::new(Vec::new())).unwrap();
+        for m in &messages {
+            w.write(m).unwrap();
+        }
+        w.finish().unwrap();
+        let bytes = w.into_inner().into_inner();
+        for piece in [bytes.len(), 1000] {
+            let t = read_bag(Format::Mcap, &bytes, Some("/imu/data"), piece).unwrap();
+            assert_eq!(t.columns, from_csv.columns, "{name}");
+            assert_eq!(t.time, from_csv.time, "{name}");
+        }
+    }
+}
+
 #[test]
 fn compressed_ros1_chunks_read_as_uncompressed_ones() {
     let plain = read_bag(Format::Bag, &fixture("imu.bag"), Some("/imu/raw"), 1 << 20).unwrap();
