@@ -101,6 +101,8 @@ fn upload_waits_for_the_job_and_shows_server_errors() {
     assert_eq!(job["status"], "succeeded", "{job}");
     assert_eq!(job["run_id"], docs[0]["run"]["id"]);
     assert_eq!(job["progress"], 1.0);
+    // The run as it is once its job succeeded.
+    assert_eq!(docs[0]["run"]["analysed"], true, "{}", docs[0]["run"]);
 
     // Without --wait: only the answer (here the stored run, 200).
     let out = gyrocast(&upload_args(&file, &base, &[]), None);

@@ -186,14 +186,40 @@ async fn upload(args: &UploadArgs) -> Result<(), CliError> {
                 .map(|d| format!(": {d}"))
                 .unwrap_or_default(),
         });
-    // One document: the upload's answer with its jobs as they ended.
+    // One document: the upload's answer with its jobs as they ended and
+    // its runs as they are now (analysed, where the job succeeded).
+    let key = args.key.as_deref();
     if batch {
         answer["jobs"] = Value::Array(jobs);
+        if let Some(runs) = answer["runs"].as_array_mut() {
+            for run in runs {
+                if let Some(id) = run["id"].as_i64() {
+                    *run = get_json(&client, &base, key, &format!("/v1/runs/{id}")).await?;
+                }
+            }
+        }
     } else if let Some(job) = jobs.pop() {
         answer["job"] = job;
+        if let Some(id) = answer["run"]["id"].as_i64() {
+            answer["run"] = get_json(&client, &base, key, &format!("/v1/runs/{id}")).await?;
+        }
     }
     print_json(&answer)?;
     failed.map_or(Ok(()), Err)
+}
+
+/// `GET path` of the server, as JSON.
+async fn get_json(
+    client: &reqwest::Client,
+    base: &str,
+    key: Option<&str>,
+    path: &str,
+) -> Result<Value, CliError> {
+    let mut req = client.get(format!("{base}{path}"));
+    if let Some(key) = key {
+        req = req.header(AUTHORIZATION, format!("Bearer {key}"));
+    }
+    json_answer(req.send().await).await
 }
 
 /// Polls `GET /v1/jobs/{id}` until the job is final, showing its progress.
@@ -205,11 +231,7 @@ async fn wait_job(
 ) -> Result<Value, CliError> {
     let bar = progress::bar(progress::FRACTION_STEPS, &format!("job {id}"));
     let result = loop {
-        let mut req = client.get(format!("{base}/v1/jobs/{id}"));
-        if let Some(key) = key {
-            req = req.header(AUTHORIZATION, format!("Bearer {key}"));
-        }
-        let job = match json_answer(req.send().await).await {
+        let job = match get_json(client, base, key, &format!("/v1/jobs/{id}")).await {
             Ok(job) => job,
             Err(e) => break Err(e),
         };
