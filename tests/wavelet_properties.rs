@@ -32,8 +32,12 @@ proptest! {
         prop_assert_eq!(coeffs.len(), level + 1);
         let rec = waverec(&coeffs, &w).expect("waverec");
         prop_assert!(rec.len() == x.len() || rec.len() == x.len() + 1);
+        // The rounding of the filter taps errs in proportion to the whole
+        // signal, not to each sample: a zero next to 8.5 came back as
+        // -1.0e-10 (sym3, seen in CI).
+        let tol = 1e-10 * (1.0 + x.iter().fold(0.0f64, |m, v| m.max(v.abs())));
         for (r, v) in rec.iter().zip(&x) {
-            prop_assert!((r - v).abs() <= 1e-10 * (1.0 + v.abs()), "{} vs {}", r, v);
+            prop_assert!((r - v).abs() <= tol, "{} vs {}", r, v);
         }
     }
 
@@ -49,8 +53,9 @@ proptest! {
         prop_assert_eq!(len, (x.len() + w.filter_len() - 1) / 2);
         let rec = idwt(&ca, &cd, &w).expect("idwt");
         prop_assert_eq!(rec.len(), 2 * len + 2 - w.filter_len());
+        let tol = 1e-10 * (1.0 + x.iter().fold(0.0f64, |m, v| m.max(v.abs())));
         for (r, v) in rec.iter().zip(&x) {
-            prop_assert!((r - v).abs() <= 1e-10 * (1.0 + v.abs()));
+            prop_assert!((r - v).abs() <= tol);
         }
     }
 
